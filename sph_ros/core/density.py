@@ -1,0 +1,93 @@
+"""Density by the SPH interpolation sum, near-density, and the equations of state.
+
+    rho_i = (m W(0) + sum_j m W(r_ij)) / (S - w_i)                    (self term included)
+    rho_near_i = sum_j m W_near(r_ij)                                 (Clavet et al. 2005)
+
+S is the kernel's sum over a perfect lattice (sum dx^2 W, e.g. 1.0023 for poly6 at h = 1.5 dx),
+so a liquid at rest reads exactly rho0 instead of a kernel-dependent offset that the equation
+of state would turn into a spurious pressure. w_i is the boundary-layer sum of walls.py: the
+wall layers carry the particle's own density (a mirror image, Akinci et al. 2012 with mirrored
+density), which solves rho_i = (fluid sum + rho_i w_i) / S. With rest-density walls instead,
+a compressed liquid would read too low a density next to the floor and be sucked into it.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .kernels import kernel_w
+from .numba_config import JIT
+from .walls import wall_integral
+
+
+@njit(parallel=True, **JIT)
+def density_pass(pos, nbr, count, mass, kid, R, lattice, W, H, I, L, Q, M, rho, coverage):
+    """rho[i] as above; coverage[i] = 1 / (S - w_i), which the pressure force needs."""
+    floor = 0.2 * lattice   # particles stay inside, so w < 0.8 S; the floor only guards
+    for i in prange(pos.shape[0]):
+        xi, yi = pos[i, 0], pos[i, 1]
+        s = kernel_w(kid, 0.0, R)
+        for k in range(count[i]):
+            j = nbr[i, k]
+            dx = xi - pos[j, 0]
+            dy = yi - pos[j, 1]
+            s += kernel_w(kid, math.sqrt(dx * dx + dy * dy), R)
+        wall, _, _ = wall_integral(xi, yi, W, H, I, L, Q, M, R)
+        c = 1.0 / max(lattice - wall, floor)
+        coverage[i] = c
+        rho[i] = mass * s * c
+
+
+@njit(parallel=True, **JIT)
+def near_density_pass(pos, nbr, count, mass, kid, R, rho_near):
+    """Fluid-only near-density with a sharp kernel: large only where particles cluster."""
+    for i in prange(pos.shape[0]):
+        xi, yi = pos[i, 0], pos[i, 1]
+        s = 0.0
+        for k in range(count[i]):
+            j = nbr[i, k]
+            dx = xi - pos[j, 0]
+            dy = yi - pos[j, 1]
+            s += kernel_w(kid, math.sqrt(dx * dx + dy * dy), R)
+        rho_near[i] = mass * s
+
+
+@njit(parallel=True, **JIT)
+def pressure_linear(rho, rho0, c0, clamp, p):
+    """p = c0^2 (rho - rho0)."""
+    k = c0 * c0
+    for i in prange(rho.shape[0]):
+        v = k * (rho[i] - rho0)
+        p[i] = max(v, 0.0) if clamp else v
+
+
+@njit(parallel=True, **JIT)
+def pressure_tait(rho, rho0, c0, clamp, p):
+    """p = B ((rho/rho0)^7 - 1), B = rho0 c0^2 / 7 (Monaghan 1994; Becker & Teschner 2007)."""
+    B = rho0 * c0 * c0 / 7.0
+    for i in prange(rho.shape[0]):
+        v = B * ((rho[i] / rho0) ** 7 - 1.0)
+        p[i] = max(v, 0.0) if clamp else v
+
+
+@njit(parallel=True, **JIT)
+def near_pressure(rho_near, rest, k_near, p_near):
+    """Near-pressure from the near-density excess over its lattice rest value, so a liquid at rest
+    feels none and only clustering (particles closer than the rest spacing) is pushed apart."""
+    for i in prange(rho_near.shape[0]):
+        p_near[i] = k_near * max(rho_near[i] - rest, 0.0)
+
+
+def equation_of_state(law: str):
+    return {"linear": pressure_linear, "tait": pressure_tait}[law]
+
+
+def hydrostatic_density(law: str, rho0: float, c0: float, g: float, depth):
+    """Density that the equation of state needs to hold p = rho0 g depth (for scene set-up)."""
+    p = rho0 * g * np.asarray(depth, dtype=np.float64)
+    if law == "linear":
+        return rho0 + p / (c0 * c0)
+    B = rho0 * c0 * c0 / 7.0
+    return rho0 * (1.0 + p / B) ** (1.0 / 7.0)

@@ -1,0 +1,93 @@
+"""Smoothing kernels normalised in 2-D, each with its radial derivative.
+
+All kernels take the support radius R = 2h (zero for r >= R). The radial derivative dW/dr is
+returned so that a pass forms the gradient as dW/dr * r_ij / |r_ij|; this keeps every pair
+gradient exactly antisymmetric (r_ji = -r_ij bit for bit).
+
+- poly6   (Mueller et al. 2003) W = 4 / (pi R^8) (R^2 - r^2)^3          density
+- spiky   (Desbrun & Gascuel 1996) W = 10 / (pi R^5) (R - r)^3         pressure gradient
+- spiky4  the sharper spiky variant W = 15 / (pi R^6) (R - r)^4        near-density (Clavet 2005)
+- wendland_c2 (Wendland 1995) W = 7 / (pi R^2) (1 - q)^4 (1 + 4q), q = r/R   smooth, both roles
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .numba_config import JIT
+
+POLY6, SPIKY, SPIKY4, WENDLAND_C2 = 0, 1, 2, 3
+KERNEL_IDS = {"poly6": POLY6, "spiky": SPIKY, "spiky4": SPIKY4, "wendland_c2": WENDLAND_C2}
+
+# config.kernel -> (density kernel, gradient kernel)
+KERNEL_PAIRS = {"poly6_spiky": (POLY6, SPIKY), "wendland_c2": (WENDLAND_C2, WENDLAND_C2)}
+NEAR_KERNEL = SPIKY4
+
+
+@njit(**JIT)
+def kernel_w(kid, r, R):
+    """W(r) for kernel `kid` with support radius R."""
+    if r >= R:
+        return 0.0
+    if kid == POLY6:
+        d = R * R - r * r
+        return 4.0 / (math.pi * R ** 8) * d * d * d
+    if kid == SPIKY:
+        d = R - r
+        return 10.0 / (math.pi * R ** 5) * d * d * d
+    if kid == SPIKY4:
+        d = R - r
+        return 15.0 / (math.pi * R ** 6) * d * d * d * d
+    q = r / R
+    d = 1.0 - q
+    return 7.0 / (math.pi * R * R) * d * d * d * d * (1.0 + 4.0 * q)
+
+
+@njit(**JIT)
+def kernel_dw(kid, r, R):
+    """dW/dr (<= 0) for kernel `kid` with support radius R."""
+    if r >= R:
+        return 0.0
+    if kid == POLY6:
+        d = R * R - r * r
+        return -24.0 / (math.pi * R ** 8) * r * d * d
+    if kid == SPIKY:
+        d = R - r
+        return -30.0 / (math.pi * R ** 5) * d * d
+    if kid == SPIKY4:
+        d = R - r
+        return -60.0 / (math.pi * R ** 6) * d * d * d
+    q = r / R
+    d = 1.0 - q
+    return -140.0 / (math.pi * R ** 3) * q * d * d * d
+
+
+@njit(parallel=True, **JIT)
+def _w_1d(kid, r, R, derivative):
+    out = np.empty_like(r)
+    for i in prange(r.size):
+        out[i] = kernel_dw(kid, r[i], R) if derivative else kernel_w(kid, r[i], R)
+    return out
+
+
+def kernel_w_array(kid: int, r, R: float) -> np.ndarray:
+    """Vectorised W(r) for any array shape (for tests, tables and quadrature)."""
+    r = np.asarray(r, dtype=np.float64)
+    return _w_1d(kid, r.ravel(), float(R), False).reshape(r.shape)
+
+
+def kernel_dw_array(kid: int, r, R: float) -> np.ndarray:
+    """Vectorised dW/dr for any array shape."""
+    r = np.asarray(r, dtype=np.float64)
+    return _w_1d(kid, r.ravel(), float(R), True).reshape(r.shape)
+
+
+def lattice_sum(kid: int, support_over_dx: float) -> float:
+    """Sum of dx^2 W over an infinite square lattice at the origin (the rest density / rho0
+    that a perfect lattice reads), used to calibrate rest values of the near-density."""
+    n = int(math.ceil(support_over_dx)) + 1
+    i = np.arange(-n, n + 1, dtype=np.float64)
+    x, y = np.meshgrid(i, i)
+    return float(kernel_w_array(kid, np.hypot(x, y), float(support_over_dx)).sum())

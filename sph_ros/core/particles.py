@@ -1,0 +1,46 @@
+"""Particle state in one place. Arrays are kept in neighbour-grid cell order; `ids` maps each
+row back to the particle's original index so callers see stable particle numbering."""
+from __future__ import annotations
+
+import numpy as np
+
+
+class Particles:
+    def __init__(self, positions: np.ndarray, velocities: np.ndarray, rest_density: float):
+        n = positions.shape[0]
+        self.pos = np.ascontiguousarray(positions, dtype=np.float64).copy()
+        self.vel = np.ascontiguousarray(velocities, dtype=np.float64).copy()
+        self.acc = np.zeros((n, 2))
+        self.rho = np.full(n, float(rest_density))
+        self.p = np.zeros(n)
+        self.ids = np.arange(n, dtype=np.int64)
+        self._names = ["pos", "vel", "acc", "rho", "p", "ids"]
+
+    @property
+    def n(self) -> int:
+        return self.pos.shape[0]
+
+    def add(self, name: str, array: np.ndarray) -> None:
+        """Register a solver's own per-particle array so it follows every reordering."""
+        if array.shape[0] != self.n:
+            raise ValueError(f"per-particle array {name!r} has {array.shape[0]} rows, expected {self.n}")
+        setattr(self, name, array)
+        if name not in self._names:
+            self._names.append(name)
+
+    def reorder(self, order: np.ndarray) -> None:
+        for name in self._names:
+            setattr(self, name, getattr(self, name)[order])
+
+    def in_id_order(self, array: np.ndarray) -> np.ndarray:
+        """A copy of a per-particle array indexed by original particle id."""
+        out = np.empty_like(array)
+        out[self.ids] = array
+        return out
+
+    def snapshot(self) -> dict:
+        return {name: getattr(self, name).copy() for name in self._names}
+
+    def restore(self, snap: dict) -> None:
+        for name, arr in snap.items():
+            setattr(self, name, arr)

@@ -1,0 +1,118 @@
+"""Initial conditions: particles on a lattice of spacing dx (mass rho0 dx^2) in a container.
+
+A scene is a function (config, **params) -> Scene. Liquid blocks are laid out row by row; for
+the weakly compressible solver each row is pre-compressed to the density its equation of state
+needs for hydrostatic pressure at that depth, so a liquid at rest starts at rest instead of
+ringing with sound waves.
+"""
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import SimConfig
+from .density import hydrostatic_density
+
+
+@dataclass
+class Scene:
+    config: SimConfig               # with reference_height filled in by the scene
+    positions: np.ndarray           # (n, 2)
+    velocities: np.ndarray          # (n, 2)
+    container: tuple                # (W, H)
+
+
+def at_reference_height(cfg: SimConfig, height: float) -> SimConfig:
+    """The scene's liquid height sets c0 unless the caller chose reference_height itself."""
+    return cfg if cfg.reference_height > 0.0 else cfg.replace(reference_height=float(height))
+
+
+def liquid_block(cfg: SimConfig, x0: float, y0: float, width: float, height: float,
+                 surface: float | None = None, precompress: bool = True) -> np.ndarray:
+    """Particles filling [x0, x0+width] x [y0, y0+height] on a dx lattice, cell-centred.
+    `surface` is the height of the free surface above this block's rows (for the hydrostatic
+    pre-compression); default: the block's own top."""
+    dx = cfg.dx
+    nx = max(int(round(width / dx)), 1)
+    ny = max(int(round(height / dx)), 1)
+    xs = x0 + (np.arange(nx) + 0.5) * dx
+    top = y0 + ny * dx if surface is None else surface
+    ys_nominal = y0 + (np.arange(ny) + 0.5) * dx
+    if precompress and cfg.solver == "wcsph" and cfg.gravity > 0:
+        rho = hydrostatic_density(cfg.pressure_law, cfg.rest_density, cfg.c0, cfg.gravity,
+                                  np.maximum(top - ys_nominal, 0.0))
+        spacing = dx * cfg.rest_density / rho     # rows of equal mass, closer where denser
+        ys = y0 + np.cumsum(spacing) - 0.5 * spacing
+    else:
+        ys = ys_nominal
+    X, Y = np.meshgrid(xs, ys)
+    return np.column_stack([X.ravel(), Y.ravel()])
+
+
+def _scene(cfg: SimConfig, pos: np.ndarray, container) -> Scene:
+    pos = np.ascontiguousarray(pos, dtype=np.float64)
+    return Scene(cfg, pos, np.zeros_like(pos), (float(container[0]), float(container[1])))
+
+
+def dam_break(cfg: SimConfig, column_width: float = 1.0, column_height: float = 2.0,
+              width: float = 4.0, height: float = 3.0) -> Scene:
+    """A column of liquid against the left wall, released at t = 0."""
+    cfg = at_reference_height(cfg, column_height)
+    return _scene(cfg, liquid_block(cfg, 0.0, 0.0, column_width, column_height), (width, height))
+
+
+def tank(cfg: SimConfig, depth: float = 1.0, width: float = 2.0, height: float = 1.5) -> Scene:
+    """Liquid at rest filling the container to `depth` (hydrostatics)."""
+    cfg = at_reference_height(cfg, depth)
+    return _scene(cfg, liquid_block(cfg, 0.0, 0.0, width, depth), (width, height))
+
+
+def drop(cfg: SimConfig, pool_depth: float = 0.6, block_width: float = 0.6,
+         block_height: float = 0.6, drop_height: float = 1.5, width: float = 3.0,
+         height: float = 3.0) -> Scene:
+    """A block of liquid whose bottom starts `drop_height` above the floor, falling into a pool."""
+    cfg = at_reference_height(cfg, drop_height + block_height)
+    pool = liquid_block(cfg, 0.0, 0.0, width, pool_depth)
+    # a falling block carries no pressure: not pre-compressed
+    block = liquid_block(cfg, 0.5 * (width - block_width), drop_height, block_width, block_height,
+                         precompress=False)
+    return _scene(cfg, np.vstack([pool, block]), (width, height))
+
+
+def double_dam_break(cfg: SimConfig, column_width: float = 0.8, column_height: float = 1.6,
+                     width: float = 4.0, height: float = 3.0) -> Scene:
+    """Two columns against the left and right walls that collide in the middle."""
+    cfg = at_reference_height(cfg, column_height)
+    left = liquid_block(cfg, 0.0, 0.0, column_width, column_height)
+    right = liquid_block(cfg, width - column_width, 0.0, column_width, column_height)
+    return _scene(cfg, np.vstack([left, right]), (width, height))
+
+
+SCENES = {f.__name__: f for f in (dam_break, tank, drop, double_dam_break)}
+
+
+def scene_parameters(name: str) -> dict:
+    """{parameter: default} of a scene."""
+    fn = _lookup(name)
+    return {k: p.default for k, p in list(inspect.signature(fn).parameters.items())[1:]}
+
+
+def build(name: str, cfg: SimConfig, **params) -> Scene:
+    fn = _lookup(name)
+    allowed = scene_parameters(name)
+    unknown = set(params) - set(allowed)
+    if unknown:
+        raise ValueError(f"unknown parameter(s) {sorted(unknown)} for scene {name!r}; "
+                         f"its parameters are {sorted(allowed)}")
+    for k, v in params.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v <= 0:
+            raise ValueError(f"scene {name!r} parameter {k} = {v!r} must be a positive number (m)")
+    return fn(cfg, **params)
+
+
+def _lookup(name: str):
+    if name not in SCENES:
+        raise ValueError(f"unknown scene {name!r}; choose one of {sorted(SCENES)}")
+    return SCENES[name]

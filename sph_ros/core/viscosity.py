@@ -1,0 +1,63 @@
+"""Viscosity passes, each a symmetric pair force called only when its coefficient is non-zero.
+
+- Monaghan (1992) artificial viscosity: for approaching pairs (v_ij . r_ij < 0)
+      mu_ij = h v_ij.r_ij / (r^2 + 0.01 h^2),  Pi_ij = -alpha c0 mu_ij / rho_avg,
+      a_i  -= sum_j m Pi_ij grad W_ij
+- laminar viscosity for a physical kinematic viscosity nu, in the Monaghan (2005) form of the
+  Morris et al. (1997) operator, with 2(d+2) = 8 in 2-D and rho_avg so that it is symmetric:
+      a_i  += sum_j (m / rho_avg) 8 nu (v_ij . r_ij) / (r^2 + 0.01 h^2) grad W_ij
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from .kernels import kernel_dw
+from .numba_config import JIT
+
+
+@njit(parallel=True, **JIT)
+def artificial_viscosity(pos, vel, rho, nbr, count, mass, kid, R, h, alpha, c0, acc):
+    eps = 0.01 * h * h
+    for i in prange(pos.shape[0]):
+        xi, yi = pos[i, 0], pos[i, 1]
+        ax = 0.0
+        ay = 0.0
+        for k in range(count[i]):
+            j = nbr[i, k]
+            dx = xi - pos[j, 0]
+            dy = yi - pos[j, 1]
+            vr = (vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy
+            if vr < 0.0:
+                r2 = dx * dx + dy * dy
+                r = math.sqrt(r2)
+                mu = h * vr / (r2 + eps)
+                visc = -alpha * c0 * mu / (0.5 * (rho[i] + rho[j]))
+                c = -mass * visc * kernel_dw(kid, r, R) / r
+                ax += c * dx
+                ay += c * dy
+        acc[i, 0] += ax
+        acc[i, 1] += ay
+
+
+@njit(parallel=True, **JIT)
+def laminar_viscosity(pos, vel, rho, nbr, count, mass, kid, R, h, nu, acc):
+    eps = 0.01 * h * h
+    for i in prange(pos.shape[0]):
+        xi, yi = pos[i, 0], pos[i, 1]
+        ax = 0.0
+        ay = 0.0
+        for k in range(count[i]):
+            j = nbr[i, k]
+            dx = xi - pos[j, 0]
+            dy = yi - pos[j, 1]
+            r2 = dx * dx + dy * dy
+            r = math.sqrt(r2)
+            if r > 0.0:
+                vr = (vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy
+                c = mass / (0.5 * (rho[i] + rho[j])) * 8.0 * nu * vr / (r2 + eps) * kernel_dw(kid, r, R) / r
+                ax += c * dx
+                ay += c * dy
+        acc[i, 0] += ax
+        acc[i, 1] += ay
