@@ -41,7 +41,7 @@ class SimConfig:
     gravity: float = _num(9.81, 0.0, 1000.0, "m/s^2", "gravity magnitude, acting along -y")
     solver: str = _choice("wcsph", SOLVERS,
                           "pressure solver: weakly compressible (wcsph) or divergence-free (dfsph)")
-    kernel: str = _choice("poly6_spiky", KERNELS,
+    kernel: str = _choice("wendland_c2", KERNELS,
                           "smoothing kernels: poly6 density + spiky gradient, or Wendland C2 for both")
     pressure_law: str = _choice("linear", PRESSURE_LAWS,
                                 "WCSPH equation of state: p = c0^2 (rho - rho0) or Tait (gamma = 7)")

@@ -1,14 +1,13 @@
 """Density by the SPH interpolation sum, near-density, and the equations of state.
 
-    rho_i = (m W(0) + sum_j m W(r_ij)) / (S - w_i)                    (self term included)
-    rho_near_i = sum_j m W_near(r_ij)                                 (Clavet et al. 2005)
+    rho_i = (m W(0) + sum_j m W(r_ij)) / S                 (self term and wall images included)
+    rho_near_i = sum_j m W_near(r_ij)                      (Clavet et al. 2005)
 
 S is the kernel's sum over a perfect lattice (sum dx^2 W, e.g. 1.0023 for poly6 at h = 1.5 dx),
 so a liquid at rest reads exactly rho0 instead of a kernel-dependent offset that the equation
-of state would turn into a spurious pressure. w_i is the boundary-layer sum of walls.py: the
-wall layers carry the particle's own density (a mirror image, Akinci et al. 2012 with mirrored
-density), which solves rho_i = (fluid sum + rho_i w_i) / S. With rest-density walls instead,
-a compressed liquid would read too low a density next to the floor and be sucked into it.
+of state would turn into a spurious pressure (c0^2 * 0.23 % = half the hydrostatic pressure
+of a 1 m tank). Passes loop over the fluid particles i < n; j indexes the combined
+fluid + ghost arrays of the neighbour list.
 """
 from __future__ import annotations
 
@@ -19,14 +18,12 @@ from numba import njit, prange
 
 from .kernels import kernel_w
 from .numba_config import JIT
-from .walls import wall_integral
 
 
 @njit(parallel=True, **JIT)
-def density_pass(pos, nbr, count, mass, kid, R, lattice, W, H, I, L, Q, M, rho, coverage):
-    """rho[i] as above; coverage[i] = 1 / (S - w_i), which the pressure force needs."""
-    floor = 0.2 * lattice   # particles stay inside, so w < 0.8 S; the floor only guards
-    for i in prange(pos.shape[0]):
+def density_pass(pos, n, nbr, count, mass, kid, R, lattice, rho):
+    scale = mass / lattice
+    for i in prange(n):
         xi, yi = pos[i, 0], pos[i, 1]
         s = kernel_w(kid, 0.0, R)
         for k in range(count[i]):
@@ -34,16 +31,13 @@ def density_pass(pos, nbr, count, mass, kid, R, lattice, W, H, I, L, Q, M, rho, 
             dx = xi - pos[j, 0]
             dy = yi - pos[j, 1]
             s += kernel_w(kid, math.sqrt(dx * dx + dy * dy), R)
-        wall, _, _ = wall_integral(xi, yi, W, H, I, L, Q, M, R)
-        c = 1.0 / max(lattice - wall, floor)
-        coverage[i] = c
-        rho[i] = mass * s * c
+        rho[i] = scale * s
 
 
 @njit(parallel=True, **JIT)
-def near_density_pass(pos, nbr, count, mass, kid, R, rho_near):
-    """Fluid-only near-density with a sharp kernel: large only where particles cluster."""
-    for i in prange(pos.shape[0]):
+def near_density_pass(pos, n, nbr, count, mass, kid, R, rho_near):
+    """Near-density with a sharp kernel: large only where particles cluster."""
+    for i in prange(n):
         xi, yi = pos[i, 0], pos[i, 1]
         s = 0.0
         for k in range(count[i]):

@@ -5,10 +5,13 @@ particle arrays into that cell order, so neighbours sit close in memory. With ce
 to the kernel support and row-major cell numbering, the 3x3 stencil of a particle is three
 contiguous index ranges (one per grid row), which the list builder scans directly.
 
-The result is a fixed-width neighbour list `nbr[i, :count[i]]` (self excluded). Every pass
-(density, pressure, viscosity, ...) loops over it, so the passes read like the equations.
+The result is a fixed-width neighbour list `nbr[i, :count[i]]` (self excluded) over the fluid
+and the wall ghosts (walls.py). Every pass (density, pressure, viscosity, ...) loops over it,
+so the passes read like the equations and walls need no code of their own in them.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit, prange
@@ -46,7 +49,7 @@ def _cell_keys(pos, cell, max_cells):
         cx = min(int((pos[i, 0] - xmin) * inv), nx - 1)
         cy = min(int((pos[i, 1] - ymin) * inv), ny - 1)
         keys[i] = cy * nx + cx
-    return keys, nx, ny
+    return keys, nx, ny, xmin, ymin, size
 
 
 @njit(**JIT)
@@ -69,70 +72,89 @@ def _counting_sort(keys, ncells):
 
 
 @njit(parallel=True, **JIT)
-def _fill_neighbours(pos, keys_sorted, cell_start, nx, ny, radius, nbr, count):
-    """nbr[i, :count[i]] = particles within `radius` of i (self excluded). A count larger than
-    nbr.shape[1] means the list overflowed and the caller must widen it and call again."""
-    n = pos.shape[0]
+def _fill_neighbours(qpos, gpos, cell_start, x0, y0, size, nx, ny, radius, same, offset,
+                     nbr, count):
+    """Append to nbr[i, count[i]:] every grid point j within `radius` of query point i, stored as
+    offset + j (self excluded when the query and grid sets are the same). On overflow count[i]
+    still grows past nbr.shape[1], so the caller can widen the list and build again."""
     width = nbr.shape[1]
     r2max = radius * radius
-    for i in prange(n):
-        key = keys_sorted[i]
-        cy = key // nx
-        cx = key - cy * nx
+    inv = 1.0 / size
+    for i in prange(qpos.shape[0]):
+        xi, yi = qpos[i, 0], qpos[i, 1]
+        cx = min(max(int(math.floor((xi - x0) * inv)), 0), nx - 1)
+        cy = min(max(int(math.floor((yi - y0) * inv)), 0), ny - 1)
         c0 = max(cx - 1, 0)
         c1 = min(cx + 1, nx - 1)
-        xi, yi = pos[i, 0], pos[i, 1]
-        k = 0
+        k = count[i]
         for row in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
+            # cells c0..c1 of one row are contiguous in cell order: one range per row
             for j in range(cell_start[row * nx + c0], cell_start[row * nx + c1 + 1]):
-                dx = xi - pos[j, 0]
-                dy = yi - pos[j, 1]
-                if dx * dx + dy * dy < r2max and j != i:
+                dx = xi - gpos[j, 0]
+                dy = yi - gpos[j, 1]
+                if dx * dx + dy * dy < r2max and not (same and j == i):
                     if k < width:
-                        nbr[i, k] = j
+                        nbr[i, k] = offset + j
                     k += 1
         count[i] = k
 
 
-class NeighbourGrid:
-    """Cell-ordered uniform grid and the neighbour list built from it."""
+class CellGrid:
+    """A counting-sorted uniform grid over one point set (cell size >= the search radius)."""
+
+    def __init__(self, radius: float):
+        self.radius = float(radius)
+
+    def sort(self, pos: np.ndarray) -> np.ndarray:
+        """Bin `pos` into cells; returns `order` that puts the points in cell order."""
+        n = pos.shape[0]
+        keys, nx, ny, x0, y0, size = _cell_keys(pos, self.radius, max(4 * n, 1024))
+        order, self.cell_start = _counting_sort(keys, nx * ny)
+        self.geometry = (x0, y0, size, nx, ny)
+        return order
+
+    def query(self, qpos, gpos_sorted, same, offset, nbr, count):
+        x0, y0, size, nx, ny = self.geometry
+        _fill_neighbours(qpos, gpos_sorted, self.cell_start, x0, y0, size, nx, ny, self.radius,
+                         same, offset, nbr, count)
+
+
+class NeighbourList:
+    """Fixed-width neighbour list of the fluid particles: fluid neighbours first (indices < n),
+    then wall ghosts (indices n + g), so every pass indexes one combined array."""
 
     def __init__(self, radius: float, width: int = 48):
         self.radius = float(radius)
         self.width = int(width)
+        self.fluid_grid = CellGrid(radius)
+        self.ghost_grid = CellGrid(radius)
         self.nbr = np.zeros((0, self.width), dtype=np.int32)
         self.count = np.zeros(0, dtype=np.int32)
-        self.shape = (0, 0)
 
     def sort(self, pos: np.ndarray) -> np.ndarray:
-        """Counting-sort particles by cell; returns `order` (apply it to every particle array)."""
-        n = pos.shape[0]
-        keys, nx, ny = _cell_keys(pos, self.radius, max(4 * n, 1024))
-        order, self._cell_start = _counting_sort(keys, nx * ny)
-        self._keys_sorted = keys[order]
-        self.shape = (nx, ny)
-        return order
+        """Cell order of the fluid particles (the caller reorders every particle array)."""
+        return self.fluid_grid.sort(pos)
 
-    def build(self, pos_sorted: np.ndarray) -> None:
-        """Neighbour list for particles already in the order returned by `sort`."""
+    def build(self, pos_sorted: np.ndarray, ghost_pos: np.ndarray | None = None) -> np.ndarray:
+        """Neighbours of every fluid particle among the fluid (already in cell order) and the
+        ghosts. Returns the order applied to the ghosts (their grid sorts them too)."""
         n = pos_sorted.shape[0]
-        nx, ny = self.shape
+        ghost_order = None
+        if ghost_pos is not None and ghost_pos.shape[0]:
+            ghost_order = self.ghost_grid.sort(ghost_pos)
+            ghost_pos = ghost_pos[ghost_order]
         while True:
             if self.nbr.shape != (n, self.width):
                 self.nbr = np.empty((n, self.width), dtype=np.int32)
                 self.count = np.empty(n, dtype=np.int32)
-            _fill_neighbours(pos_sorted, self._keys_sorted, self._cell_start, nx, ny,
-                             self.radius, self.nbr, self.count)
+            self.count[:] = 0
+            self.fluid_grid.query(pos_sorted, pos_sorted, True, 0, self.nbr, self.count)
+            if ghost_order is not None:
+                self.ghost_grid.query(pos_sorted, ghost_pos, False, n, self.nbr, self.count)
             most = int(self.count.max()) if n else 0
             if most <= self.width:
-                return
+                return ghost_order
             self.width = int(most * 1.25) + 4  # clustered liquid: widen and rebuild once
-
-    def update(self, pos: np.ndarray) -> np.ndarray:
-        """sort + build in one call for callers that keep no other per-particle arrays."""
-        order = self.sort(pos)
-        self.build(pos[order])
-        return order
 
     @property
     def mean_neighbours(self) -> float:

@@ -21,11 +21,11 @@ from .config import SimConfig, field_names
 from .density import density_pass, near_density_pass, near_pressure
 from .integrate import drift_and_clamp, point_interaction, set_gravity
 from .kernels import KERNEL_PAIRS, NEAR_KERNEL, kernel_w, lattice_sum
-from .neighbours import NeighbourGrid
+from .neighbours import NeighbourList
 from .particles import Particles
 from .pressure_force import pressure_acceleration
 from .viscosity import artificial_viscosity, laminar_viscosity
-from .walls import Container, WallTables, allowed_size
+from .walls import Container, Ghosts, allowed_size, copy_to_ghosts, pressure_to_ghosts
 
 # Fields that change the particle set, the kernel tables or the solver: applied by rebuilding.
 REBUILD_FIELDS = frozenset({"dx", "smoothing_ratio", "rest_density", "solver", "kernel",
@@ -76,11 +76,9 @@ class Simulation:
         self.walls = Container(W, H, config.wall_speed)
         self._density_kernel, self._gradient_kernel = KERNEL_PAIRS[config.kernel]
         R = config.support
-        self._rho_tables = WallTables(self._density_kernel, R, config.dx).arrays()
-        self._grad_tables = WallTables(self._gradient_kernel, R, config.dx).arrays()
         self._lattice = lattice_sum(self._density_kernel, R / config.dx)
-        self.grid = NeighbourGrid(R)
-        self.coverage = np.ones(self.particles.n)   # scratch: 1/(S - w) from the density pass
+        self.grid = NeighbourList(R)
+        self.ghosts = Ghosts()
         self.interaction: Interaction | None = None
         self.time = 0.0
         self.steps = 0
@@ -245,27 +243,44 @@ class Simulation:
 
     # ---- shared passes used by the solvers ------------------------------------------------------
     def update_neighbours(self) -> None:
-        """Counting-sort the particles into cell order and build the neighbour list."""
-        order = self.grid.sort(self.particles.pos)
-        self.particles.reorder(order)
-        self.grid.build(self.particles.pos)
+        """Counting-sort the particles into cell order, mirror the wall images and build the
+        neighbour list; refreshes the combined fluid + ghost position and velocity arrays."""
+        P = self.particles
+        P.reorder(self.grid.sort(P.pos))
+        W, H = self.walls.size
+        vW, vH = self.walls.velocity
+        self.ghosts.build(P.pos, P.vel, W, H, vW, vH, self.config.support)
+        self.ghosts.reorder(self.grid.build(P.pos, self.ghosts.pos))
+        self.all_pos = np.concatenate([P.pos, self.ghosts.pos])
+        self.all_vel = np.concatenate([P.vel, self.ghosts.vel])
+        self.all_rho = np.empty(self.all_pos.shape[0])
 
     def compute_density(self) -> None:
-        """rho (and the wall coverage factor 1/(S - w)) of every particle."""
+        """rho of every particle by the SPH sum (images included); images get their source's."""
         P, cfg = self.particles, self.config
-        if self.coverage.shape[0] != P.n:
-            self.coverage = np.ones(P.n)
-        W, H = self.walls.size
-        density_pass(P.pos, self.grid.nbr, self.grid.count, cfg.mass, self._density_kernel,
-                     cfg.support, self._lattice, W, H, *self._rho_tables, P.rho, self.coverage)
+        density_pass(self.all_pos, P.n, self.grid.nbr, self.grid.count, cfg.mass,
+                     self._density_kernel, cfg.support, self._lattice, self.all_rho)
+        P.rho[:] = self.all_rho[:P.n]
+        copy_to_ghosts(P.rho, P.n, self.ghosts.src, self.all_rho)
 
-    def pressure_acceleration(self, p: np.ndarray, acc: np.ndarray, with_walls: bool = True) -> None:
-        """acc += -sum_j m (p_i/rho_i^2 + p_j/rho_j^2) grad W_ij (+ mirrored wall pressure)."""
+    def with_ghosts(self, values: np.ndarray, hydrostatic: bool = False) -> np.ndarray:
+        """A per-particle value extended to the wall images (pressure: with the hydrostatic
+        continuation through the wall)."""
         P, cfg = self.particles, self.config
-        W, H = self.walls.size
-        pressure_acceleration(P.pos, P.rho, p, self.coverage, self.grid.nbr, self.grid.count,
-                              cfg.mass, self._gradient_kernel, cfg.support, W, H, *self._grad_tables,
-                              with_walls, acc)
+        out = np.empty(self.all_pos.shape[0])
+        out[:P.n] = values
+        if hydrostatic:
+            pressure_to_ghosts(values, P.pos, P.n, self.ghosts.src, self.ghosts.pos,
+                               cfg.rest_density, cfg.gravity, cfg.clamp_negative_pressure, out)
+        else:
+            copy_to_ghosts(values, P.n, self.ghosts.src, out)
+        return out
+
+    def pressure_acceleration(self, p_all: np.ndarray, acc: np.ndarray) -> None:
+        """acc += -sum_j m (p_i/rho_i^2 + p_j/rho_j^2) grad W_ij over fluid and wall images."""
+        P, cfg = self.particles, self.config
+        pressure_acceleration(self.all_pos, self.all_rho, p_all, P.n, self.grid.nbr,
+                              self.grid.count, cfg.mass, self._gradient_kernel, cfg.support, acc)
 
     def non_pressure_acceleration(self, acc: np.ndarray) -> None:
         """acc = gravity + each enabled non-pressure term, in a fixed order. Terms that are off are
@@ -273,12 +288,12 @@ class Simulation:
         P, cfg = self.particles, self.config
         nbr, cnt = self.grid.nbr, self.grid.count
         set_gravity(acc, cfg.gravity)
+        args = (self.all_pos, self.all_vel, self.all_rho, P.n, nbr, cnt, cfg.mass,
+                self._gradient_kernel, cfg.support, cfg.h)
         if cfg.artificial_viscosity > 0.0:
-            artificial_viscosity(P.pos, P.vel, P.rho, nbr, cnt, cfg.mass, self._gradient_kernel,
-                                 cfg.support, cfg.h, cfg.artificial_viscosity, cfg.c0, acc)
+            artificial_viscosity(*args, cfg.artificial_viscosity, cfg.c0, acc)
         if cfg.viscosity > 0.0:
-            laminar_viscosity(P.pos, P.vel, P.rho, nbr, cnt, cfg.mass, self._gradient_kernel,
-                              cfg.support, cfg.h, cfg.viscosity, acc)
+            laminar_viscosity(*args, cfg.viscosity, acc)
         if cfg.near_pressure > 0.0:
             self._near_pressure(acc)
         if self.interaction is not None:
@@ -293,14 +308,12 @@ class Simulation:
             rest = cfg.rest_density * (lattice_sum(NEAR_KERNEL, R_over_dx)
                                        - kernel_w(NEAR_KERNEL, 0.0, R_over_dx))
             self._near = (np.empty(n), np.empty(n), rest)
-            self._near_ones = np.ones(n)
         rho_near, p_near, rest = self._near
-        near_density_pass(P.pos, self.grid.nbr, self.grid.count, cfg.mass, NEAR_KERNEL,
+        near_density_pass(self.all_pos, n, self.grid.nbr, self.grid.count, cfg.mass, NEAR_KERNEL,
                           cfg.support, rho_near)
         near_pressure(rho_near, rest, cfg.near_pressure * cfg.c0 ** 2, p_near)
-        W, H = self.walls.size
-        pressure_acceleration(P.pos, P.rho, p_near, self._near_ones, self.grid.nbr,
-                              self.grid.count, cfg.mass, NEAR_KERNEL, cfg.support, W, H, *self._grad_tables, False, acc)
+        pressure_acceleration(self.all_pos, self.all_rho, self.with_ghosts(p_near), n,
+                              self.grid.nbr, self.grid.count, cfg.mass, NEAR_KERNEL, cfg.support, acc)
 
     def drift(self, dt: float) -> None:
         """Move the walls, then x += dt v with the wall clamp; checks positions are finite."""

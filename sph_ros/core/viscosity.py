@@ -1,4 +1,5 @@
 """Viscosity passes, each a symmetric pair force called only when its coefficient is non-zero.
+Arrays are the combined fluid + wall-image arrays; wall images carry the wall's velocity.
 
 - Monaghan (1992) artificial viscosity: for approaching pairs (v_ij . r_ij < 0)
       mu_ij = h v_ij.r_ij / (r^2 + 0.01 h^2),  Pi_ij = -alpha c0 mu_ij / rho_avg,
@@ -18,9 +19,9 @@ from .numba_config import JIT
 
 
 @njit(parallel=True, **JIT)
-def artificial_viscosity(pos, vel, rho, nbr, count, mass, kid, R, h, alpha, c0, acc):
+def artificial_viscosity(pos, vel, rho, n, nbr, count, mass, kid, R, h, alpha, c0, acc):
     eps = 0.01 * h * h
-    for i in prange(pos.shape[0]):
+    for i in prange(n):
         xi, yi = pos[i, 0], pos[i, 1]
         ax = 0.0
         ay = 0.0
@@ -42,9 +43,9 @@ def artificial_viscosity(pos, vel, rho, nbr, count, mass, kid, R, h, alpha, c0, 
 
 
 @njit(parallel=True, **JIT)
-def laminar_viscosity(pos, vel, rho, nbr, count, mass, kid, R, h, nu, acc):
+def laminar_viscosity(pos, vel, rho, n, nbr, count, mass, kid, R, h, nu, acc):
     eps = 0.01 * h * h
-    for i in prange(pos.shape[0]):
+    for i in prange(n):
         xi, yi = pos[i, 0], pos[i, 1]
         ax = 0.0
         ay = 0.0

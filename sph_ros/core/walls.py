@@ -1,154 +1,144 @@
 """Container walls: x in [0, W], y in [0, H], with the right and top walls movable.
 
-Wall model: behind each wall lie layers of resting boundary liquid at rest density, arranged
-as the fluid's own lattice rows (spacing dx, the first row dx/2 behind the wall) but summed
-analytically along the wall, so nothing needs regenerating when the container is resized.
-This is Akinci et al. (2012) boundary handling with the boundary sum precomputed as a
-function of wall distance, in the spirit of the density maps of Koschier & Bender (2017).
-Keeping the layers discrete across the wall (not a continuum) matters: a liquid lattice next
-to the wall then sees a mirror image of itself, and uniform pressure gives no spurious force
-on the first rows. For a particle at signed distances (a, b, ...) from the walls,
+Wall model: mirror (ghost) particles. Every fluid particle closer to a wall than the kernel
+support has an image reflected across that wall (and across both walls near a corner). The
+images join the neighbour list, so density, pressure and viscosity passes treat walls with no
+code of their own, and the wall is exactly a symmetry plane of the liquid:
 
-    boundary sum = sum_walls I(d) - sum_corners Q(a, b)
+- a liquid at rest next to a wall sees the continuation of its own lattice, so the density
+  sum is complete and uniform pressure exerts no force on the first rows;
+- the pressure force against a wall is the pair force with the image, so it stays the
+  gradient of one energy (no energy is pumped in at the walls);
+- an image moves with its particle, reflected about the wall's velocity: a moving wall
+  compresses the layer in front of it and pushes the liquid (free-slip tangentially);
+- pressure images carry the hydrostatic correction p' = p + rho0 g (y - y'), so the pressure
+  field continues linearly through the floor instead of folding (Adami et al. 2012 use the
+  same extrapolation for their wall particles).
 
-(inclusion-exclusion: two walls' layers overlap only in a corner's quadrant), with
-
-    I(d)    = sum over the layers of one wall of dx^2 W (rows summed as line integrals)
-    Q(a, b) = sum over the corner's quadrant lattice of dx^2 W,
-
-and gradients from L(d) = -dI/dd and M(a, b) = -dQ/da. Walls then add rho0 * sum to the
-density and the mirrored-pressure force -2 rho0 p_i / rho_i^2 * grad(sum) to the pressure
-acceleration. A final clamp keeps every particle inside and is counted.
+Libersky et al. (1993) and Colagrossi & Landrini (2003) describe mirror/ghost boundaries.
+A final clamp in the drift keeps every particle inside whatever happens, and is counted.
 """
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from .kernels import kernel_dw_array, kernel_w_array
 from .numba_config import JIT
 
-_FINE = 1201     # quadrature points of the line integrals across [-R, R]
-_TABLE1D = 1201  # wall-distance table resolution
-_TABLE2D = 161   # corner table resolution per axis
-
-
-class WallTables:
-    """I, L (1-D) and Q, M (2-D) sampled on [-R, R] for one kernel, support R and spacing dx."""
-
-    def __init__(self, kid: int, R: float, dx: float):
-        self.kid, self.R, self.dx = kid, float(R), float(dx)
-        self.I, self.L, self.Q, self.M = _tables(kid, float(R), float(dx))
-
-    def arrays(self):
-        return self.I, self.L, self.Q, self.M
-
-
-@lru_cache(maxsize=16)
-def _tables(kid: int, R: float, dx: float):
-    # Line integrals along a wall-parallel row at perpendicular distance s, and d/ds of it.
-    s = np.linspace(-R, R, _FINE)
-    S, T = np.meshgrid(s, s, indexing="ij")
-    r = np.hypot(S, T)
-    du = s[1] - s[0]
-    line = np.trapezoid(kernel_w_array(kid, r, R), dx=du, axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        radial = np.where(r > 0, kernel_dw_array(kid, r, R) * S / r, 0.0)
-    dline = np.trapezoid(radial, dx=du, axis=1)
-
-    rows = (np.arange(int(math.ceil(2 * R / dx)) + 2) + 0.5) * dx   # layer offsets behind a wall
-
-    def interp(x, f):
-        return np.interp(x, s, f, left=0.0, right=0.0)
-
-    d = np.linspace(-R, R, _TABLE1D)
-    sk = d[:, None] + rows[None, :]
-    I = dx * interp(sk, line).sum(axis=1)
-    L = -dx * interp(sk, dline).sum(axis=1)
-
-    a = np.linspace(-R, R, _TABLE2D)
-    sa = a[:, None] + rows[None, :]                       # (n, K) distances to the layers
-    A = sa[:, None, :, None]
-    B = sa[None, :, None, :]
-    rr = np.hypot(A, B)
-    Q = dx * dx * kernel_w_array(kid, rr, R).sum(axis=(2, 3))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ga = np.where(rr > 0, kernel_dw_array(kid, rr, R) * A / rr, 0.0)
-    M = -dx * dx * ga.sum(axis=(2, 3))
-    out = tuple(np.ascontiguousarray(x, dtype=np.float64) for x in (I, L, Q, M))
-    for x in out:
-        x.setflags(write=False)
-    return out
+# Reflection codes: bit 0 left, 1 right, 2 bottom, 3 top (a corner image sets two bits).
+LEFT, RIGHT, BOTTOM, TOP = 1, 2, 4, 8
 
 
 @njit(**JIT)
-def _lerp1(tab, d, R):
-    if d >= R:
-        return tab[-1]
-    if d <= -R:
-        return tab[0]
-    t = (d + R) / (2.0 * R) * (tab.shape[0] - 1)
-    k = min(int(t), tab.shape[0] - 2)
-    f = t - k
-    return tab[k] * (1.0 - f) + tab[k + 1] * f
+def _ghost_codes(x, y, W, H, R, codes):
+    """Images a particle at (x, y) needs; writes their codes and returns how many."""
+    xs = 0
+    ys = 0
+    if x < R:
+        xs = LEFT
+    elif W - x < R:
+        xs = RIGHT
+    if y < R:
+        ys = BOTTOM
+    elif H - y < R:
+        ys = TOP
+    k = 0
+    if xs:
+        codes[k] = xs
+        k += 1
+    if ys:
+        codes[k] = ys
+        k += 1
+    if xs and ys:
+        codes[k] = xs | ys
+        k += 1
+    return k
 
 
 @njit(**JIT)
-def _lerp2(tab, a, b, R):
-    n = tab.shape[0] - 1
-    ta = (min(max(a, -R), R) + R) / (2.0 * R) * n
-    tb = (min(max(b, -R), R) + R) / (2.0 * R) * n
-    ka = min(int(ta), n - 1)
-    kb = min(int(tb), n - 1)
-    fa = ta - ka
-    fb = tb - kb
-    return ((tab[ka, kb] * (1.0 - fb) + tab[ka, kb + 1] * fb) * (1.0 - fa)
-            + (tab[ka + 1, kb] * (1.0 - fb) + tab[ka + 1, kb + 1] * fb) * fa)
+def mirror_count(pos, W, H, R, first):
+    """first[i] = index of particle i's first ghost; returns the total number of ghosts."""
+    codes = np.empty(3, dtype=np.int64)
+    total = 0
+    for i in range(pos.shape[0]):
+        first[i] = total
+        total += _ghost_codes(pos[i, 0], pos[i, 1], W, H, R, codes)
+    return total
 
 
-@njit(**JIT)
-def wall_integral(x, y, W, H, I, L, Q, M, R):
-    """(integral of W over the outside of [0,W]x[0,H], d/dx of it, d/dy of it) at (x, y)."""
-    dl, dr, db, dt = x, W - x, y, H - y
-    val = 0.0
-    gx = 0.0
-    gy = 0.0
-    # walls: d/dx I(d) = -L(d) * n_x, n the inward normal
-    if dl < R:
-        val += _lerp1(I, dl, R)
-        gx -= _lerp1(L, dl, R)
-    if dr < R:
-        val += _lerp1(I, dr, R)
-        gx += _lerp1(L, dr, R)
-    if db < R:
-        val += _lerp1(I, db, R)
-        gy -= _lerp1(L, db, R)
-    if dt < R:
-        val += _lerp1(I, dt, R)
-        gy += _lerp1(L, dt, R)
-    # corners: -Q(a, b), gradient +M(a, b) n_a + M(b, a) n_b
-    if dl < R:
-        if db < R:
-            val -= _lerp2(Q, dl, db, R)
-            gx += _lerp2(M, dl, db, R)
-            gy += _lerp2(M, db, dl, R)
-        if dt < R:
-            val -= _lerp2(Q, dl, dt, R)
-            gx += _lerp2(M, dl, dt, R)
-            gy -= _lerp2(M, dt, dl, R)
-    if dr < R:
-        if db < R:
-            val -= _lerp2(Q, dr, db, R)
-            gx -= _lerp2(M, dr, db, R)
-            gy += _lerp2(M, db, dr, R)
-        if dt < R:
-            val -= _lerp2(Q, dr, dt, R)
-            gx -= _lerp2(M, dr, dt, R)
-            gy -= _lerp2(M, dt, dr, R)
-    return val, gx, gy
+@njit(parallel=True, **JIT)
+def mirror_fill(pos, vel, W, H, vW, vH, R, first, gpos, gvel, gsrc, gcode):
+    """Positions, velocities, source particle and code of every ghost."""
+    for i in prange(pos.shape[0]):
+        codes = np.empty(3, dtype=np.int64)
+        k = _ghost_codes(pos[i, 0], pos[i, 1], W, H, R, codes)
+        for m in range(k):
+            g = first[i] + m
+            c = codes[m]
+            x, y = pos[i, 0], pos[i, 1]
+            vx, vy = vel[i, 0], vel[i, 1]
+            if c & LEFT:
+                x, vx = -x, -vx
+            elif c & RIGHT:
+                x, vx = 2.0 * W - x, 2.0 * vW - vx
+            if c & BOTTOM:
+                y, vy = -y, -vy
+            elif c & TOP:
+                y, vy = 2.0 * H - y, 2.0 * vH - vy
+            gpos[g, 0] = x
+            gpos[g, 1] = y
+            gvel[g, 0] = vx
+            gvel[g, 1] = vy
+            gsrc[g] = i
+            gcode[g] = c
+
+
+@njit(parallel=True, **JIT)
+def copy_to_ghosts(values, n, gsrc, out):
+    """out[n + g] = values[source of ghost g] (densities: an image is as dense as its source)."""
+    for g in prange(gsrc.shape[0]):
+        out[n + g] = values[gsrc[g]]
+
+
+@njit(parallel=True, **JIT)
+def pressure_to_ghosts(p, pos, n, gsrc, gpos, rho0, g_acc, clamp, out):
+    """out[n + g] = p of the source + rho0 g (y_source - y_ghost): hydrostatic continuation."""
+    for k in prange(gsrc.shape[0]):
+        i = gsrc[k]
+        v = p[i] + rho0 * g_acc * (pos[i, 1] - gpos[k, 1])
+        out[n + k] = max(v, 0.0) if clamp else v
+
+
+class Ghosts:
+    """Mirror particles of the current step (rebuilt after every drift)."""
+
+    def __init__(self):
+        self.first = np.zeros(0, dtype=np.int64)
+        self.pos = np.zeros((0, 2))
+        self.vel = np.zeros((0, 2))
+        self.src = np.zeros(0, dtype=np.int64)
+        self.code = np.zeros(0, dtype=np.int64)
+
+    @property
+    def n(self) -> int:
+        return self.src.shape[0]
+
+    def build(self, pos, vel, W, H, vW, vH, R) -> None:
+        if self.first.shape[0] != pos.shape[0]:
+            self.first = np.empty(pos.shape[0], dtype=np.int64)
+        total = mirror_count(pos, W, H, R, self.first)
+        self.pos = np.empty((total, 2))
+        self.vel = np.empty((total, 2))
+        self.src = np.empty(total, dtype=np.int64)
+        self.code = np.empty(total, dtype=np.int64)
+        mirror_fill(pos, vel, W, H, vW, vH, R, self.first, self.pos, self.vel, self.src, self.code)
+
+    def reorder(self, order) -> None:
+        if order is not None:
+            self.pos, self.vel, self.src, self.code = (a[order] for a in (self.pos, self.vel,
+                                                                          self.src, self.code))
 
 
 class Container:

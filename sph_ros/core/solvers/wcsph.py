@@ -36,7 +36,7 @@ class WCSPH:
         sim.compute_density()
         self._eos(P.rho, cfg.rest_density, cfg.c0, cfg.clamp_negative_pressure, P.p)
         sim.non_pressure_acceleration(P.acc)
-        sim.pressure_acceleration(P.p, P.acc)
+        sim.pressure_acceleration(sim.with_ghosts(P.p, hydrostatic=True), P.acc)
 
     def max_dt(self) -> float:
         sim = self.sim
