@@ -3,6 +3,22 @@ row back to the particle's original index so callers see stable particle numberi
 from __future__ import annotations
 
 import numpy as np
+from numba import njit, prange
+
+from .numba_config import JIT
+
+
+@njit(parallel=True, **JIT)
+def _gather_rows(src, order, out):
+    for k in prange(order.shape[0]):
+        out[k] = src[order[k]]
+
+
+def gather(array: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """array[order] in parallel (numpy's fancy indexing is single-threaded)."""
+    out = np.empty_like(array)
+    _gather_rows(array, order, out)
+    return out
 
 
 class Particles:
@@ -30,7 +46,7 @@ class Particles:
 
     def reorder(self, order: np.ndarray) -> None:
         for name in self._names:
-            setattr(self, name, getattr(self, name)[order])
+            setattr(self, name, gather(getattr(self, name), order))
 
     def in_id_order(self, array: np.ndarray) -> np.ndarray:
         """A copy of a per-particle array indexed by original particle id."""

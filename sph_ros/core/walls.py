@@ -32,67 +32,61 @@ LEFT, RIGHT, BOTTOM, TOP = 1, 2, 4, 8
 
 
 @njit(**JIT)
-def _ghost_codes(x, y, W, H, R, codes):
-    """Images a particle at (x, y) needs; writes their codes and returns how many."""
-    xs = 0
-    ys = 0
-    if x < R:
-        xs = LEFT
-    elif W - x < R:
-        xs = RIGHT
-    if y < R:
-        ys = BOTTOM
-    elif H - y < R:
-        ys = TOP
-    k = 0
-    if xs:
-        codes[k] = xs
-        k += 1
-    if ys:
-        codes[k] = ys
-        k += 1
-    if xs and ys:
-        codes[k] = xs | ys
-        k += 1
-    return k
+def _wall_sides(x, y, W, H, R):
+    """(x-wall code, y-wall code) of the walls closer than R (0 = none); at most one of each
+    since every side is at least 2R long."""
+    xs = LEFT if x < R else (RIGHT if W - x < R else 0)
+    ys = BOTTOM if y < R else (TOP if H - y < R else 0)
+    return xs, ys
+
+
+@njit(**JIT)
+def _image_count(xs, ys):
+    return (xs != 0) + (ys != 0) + (xs != 0 and ys != 0)
 
 
 @njit(**JIT)
 def mirror_count(pos, W, H, R, first):
     """first[i] = index of particle i's first ghost; returns the total number of ghosts."""
-    codes = np.empty(3, dtype=np.int64)
     total = 0
     for i in range(pos.shape[0]):
         first[i] = total
-        total += _ghost_codes(pos[i, 0], pos[i, 1], W, H, R, codes)
+        xs, ys = _wall_sides(pos[i, 0], pos[i, 1], W, H, R)
+        total += _image_count(xs, ys)
     return total
+
+
+@njit(**JIT)
+def _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel, gsrc, gcode):
+    x, y = pos[i, 0], pos[i, 1]
+    vx, vy = vel[i, 0], vel[i, 1]
+    if c & LEFT:
+        x, vx = -x, -vx
+    elif c & RIGHT:
+        x, vx = 2.0 * W - x, 2.0 * vW - vx
+    if c & BOTTOM:
+        y, vy = -y, -vy
+    elif c & TOP:
+        y, vy = 2.0 * H - y, 2.0 * vH - vy
+    gpos[g, 0] = x
+    gpos[g, 1] = y
+    gvel[g, 0] = vx
+    gvel[g, 1] = vy
+    gsrc[g] = i
+    gcode[g] = c
 
 
 @njit(parallel=True, **JIT)
 def mirror_fill(pos, vel, W, H, vW, vH, R, first, gpos, gvel, gsrc, gcode):
-    """Positions, velocities, source particle and code of every ghost."""
+    """Positions, velocities (reflected about the wall's velocity), source and code of every
+    ghost: one image per near wall, plus the corner image across both."""
     for i in prange(pos.shape[0]):
-        codes = np.empty(3, dtype=np.int64)
-        k = _ghost_codes(pos[i, 0], pos[i, 1], W, H, R, codes)
-        for m in range(k):
-            g = first[i] + m
-            c = codes[m]
-            x, y = pos[i, 0], pos[i, 1]
-            vx, vy = vel[i, 0], vel[i, 1]
-            if c & LEFT:
-                x, vx = -x, -vx
-            elif c & RIGHT:
-                x, vx = 2.0 * W - x, 2.0 * vW - vx
-            if c & BOTTOM:
-                y, vy = -y, -vy
-            elif c & TOP:
-                y, vy = 2.0 * H - y, 2.0 * vH - vy
-            gpos[g, 0] = x
-            gpos[g, 1] = y
-            gvel[g, 0] = vx
-            gvel[g, 1] = vy
-            gsrc[g] = i
-            gcode[g] = c
+        xs, ys = _wall_sides(pos[i, 0], pos[i, 1], W, H, R)
+        g = first[i]
+        for c in (xs, ys, xs | ys if (xs and ys) else 0):
+            if c:
+                _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel, gsrc, gcode)
+                g += 1
 
 
 @njit(parallel=True, **JIT)

@@ -1,0 +1,62 @@
+"""Command line of the benchmarks: `sph_bench {precision,throughput,stress}` (see __init__)."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _floats(text: str) -> tuple:
+    try:
+        return tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}")
+
+
+def parser() -> argparse.ArgumentParser:
+    from . import __doc__ as overview
+    ap = argparse.ArgumentParser(prog="sph_bench", description=overview,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--quick", action="store_true",
+                        help="a reduced plan that finishes in about a minute (after JIT)")
+    common.add_argument("--out", type=Path, default=Path("bench_results"),
+                        help="directory for the .md/.json (and .png) results "
+                             "(default: %(default)s)")
+
+    p = sub.add_parser("precision", parents=[common],
+                       help="error vs wall time: dam break vs Martin & Moyce, self-convergence, "
+                            "hydrostatics, for every solver x kernel x dx x time-step policy")
+    p.add_argument("--dx", type=_floats, help="comma-separated particle spacings [m] "
+                   "(default: 0.1,0.05 quick; 0.08,0.04,0.02 full)")
+    p.add_argument("--reference-dx", type=float,
+                   help="dx of the self-convergence reference [m] (default 0.025 quick, 0.01 full)")
+
+    t = sub.add_parser("throughput", parents=[common],
+                       help="ms/step and particle-steps/s vs N, optional terms on/off, JIT cold "
+                            "and warm, node overhead (PointCloud2, rerun)")
+    t.add_argument("--max-n", type=int, help="largest particle count (default 256000)")
+
+    s = sub.add_parser("stress", parents=[common],
+                       help="stability: time-step sweep, random resizes, impacts, parameter "
+                            "range ends, long soak, divergence guard")
+    s.add_argument("--case", action="append", metavar="NAME",
+                   help="run only cases whose name starts with NAME (repeatable)")
+    return ap
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    if args.command == "precision":
+        from . import precision
+        return precision.main(args.quick, args.out, args.dx, args.reference_dx)
+    if args.command == "throughput":
+        from . import throughput
+        return throughput.main(args.quick, args.out, args.max_n)
+    from . import stress
+    return stress.main(args.quick, args.out, args.case)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

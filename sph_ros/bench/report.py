@@ -1,0 +1,79 @@
+"""Output of the benchmarks: markdown tables, a JSON file and the work-precision plot.
+
+A table is a list of row dicts and a list of columns (header, key, format); the same rows go to
+the JSON file unformatted, so the markdown is only a view of the data.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+
+def fmt(value, spec: str) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "–"
+    if isinstance(value, str) or not spec:
+        return str(value)
+    return format(value, spec)
+
+
+def table(rows: list[dict], columns: list[tuple[str, str, str]]) -> str:
+    """Markdown table; columns are (header, row key, format spec)."""
+    head = "| " + " | ".join(c[0] for c in columns) + " |"
+    rule = "|" + "|".join("---" for _ in columns) + "|"
+    body = ["| " + " | ".join(fmt(r.get(key), spec) for _, key, spec in columns) + " |"
+            for r in rows]
+    return "\n".join([head, rule, *body])
+
+
+def write(out_dir: Path, name: str, markdown: str, data: dict) -> list[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    md, js = out_dir / f"{name}.md", out_dir / f"{name}.json"
+    md.write_text(markdown.rstrip() + "\n")
+    js.write_text(json.dumps(data, indent=1, default=_json_default) + "\n")
+    return [md, js]
+
+
+def _json_default(obj):
+    if hasattr(obj, "item"):          # numpy scalars
+        return obj.item()
+    if hasattr(obj, "tolist"):        # numpy arrays
+        return obj.tolist()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def pareto_plot(path: Path, panels: list[dict], title: str) -> Path:
+    """Log-log error against wall seconds per simulated second, one panel per error measure.
+
+    panels: [{"title", "ylabel", "series": {label: [(cost, error, point_label), ...]}}]; points of
+    one series (one setting at several resolutions) are joined by a line.
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.4), squeeze=False)
+    for ax, panel in zip(axes[0], panels):
+        for k, (label, pts) in enumerate(sorted(panel["series"].items())):
+            pts = sorted((c, e, s) for c, e, s in pts if c > 0 and e > 0
+                         and math.isfinite(c) and math.isfinite(e))
+            if not pts:
+                continue
+            xs, ys, names = zip(*pts)
+            ax.plot(xs, ys, marker="os^vDP*X"[k % 8], label=label)
+            for x, y, s in pts:
+                ax.annotate(s, (x, y), textcoords="offset points", xytext=(4, 3), fontsize=7)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall seconds per simulated second")
+        ax.set_ylabel(panel["ylabel"])
+        ax.set_title(panel["title"], fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

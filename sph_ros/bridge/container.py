@@ -1,0 +1,49 @@
+"""The container on the wire: incoming size requests and the outgoing wall outline.
+
+A request is checked in two stages. `check_size_message` needs nothing but the message and the
+largest allowed side, so the subscription can refuse garbage at once; `apply_size` then asks the
+simulation, which knows the liquid's area and clamps sizes too small to hold it. The node refuses
+a size the simulation would clamp (rather than silently moving the walls somewhere else).
+"""
+from __future__ import annotations
+
+import math
+import warnings
+
+from geometry_msgs.msg import Point32, PolygonStamped, Vector3
+
+from sph_ros.core import ContainerClampWarning
+
+
+def check_size_message(msg: Vector3, max_side: float) -> tuple[float, float]:
+    """(width, height) from a Vector3 (x = width, y = height, z ignored) or ValueError why not."""
+    size = (msg.x, msg.y)
+    for name, v in zip(("width", "height"), size):
+        if not math.isfinite(v):
+            raise ValueError(f"container {name} {v!r} is not a finite number")
+        if v <= 0.0:
+            raise ValueError(f"container {name} {v:g} m must be > 0")
+        if v > max_side:
+            raise ValueError(f"container {name} {v:g} m exceeds max_container_size {max_side:g} m")
+    return float(size[0]), float(size[1])
+
+
+def apply_size(sim, width: float, height: float):
+    """Send the walls to (width, height), or raise ValueError and leave the target unchanged
+    when the simulation refuses the size or would have to clamp it."""
+    previous = sim.container_target
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ContainerClampWarning)
+        result = sim.resize(width, height)
+        if result.clamped:
+            sim.resize(*previous)   # was accepted before, so it is taken back unchanged
+            raise ValueError(f"container {width:g} x {height:g} m refused: {result.clamped}")
+    return result
+
+
+def container_polygon(header, width: float, height: float) -> PolygonStamped:
+    """The walls as the rectangle (0,0) -> (W,0) -> (W,H) -> (0,H) in the x-z plane (z up)."""
+    corners = ((0.0, 0.0), (width, 0.0), (width, height), (0.0, height))
+    msg = PolygonStamped(header=header)
+    msg.polygon.points = [Point32(x=float(x), y=0.0, z=float(z)) for x, z in corners]
+    return msg

@@ -1,0 +1,144 @@
+"""The node's ROS parameters, described once.
+
+Every SimConfig field becomes a parameter with the same name, description and range as the
+dataclass metadata (so the ROS interface cannot drift from the core's own validation), next to
+the node's own settings. Each parameter says when it takes effect:
+
+    live     on the next frame
+    reset    when ~/reset rebuilds the simulation (it changes the particle set or the solver)
+    startup  read-only after the node has started
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType)
+
+from sph_ros.core import SCENES, SimConfig
+from sph_ros.core.config import check_field, describe_range
+from sph_ros.core.simulation import REBUILD_FIELDS
+
+NODE_DX = 0.05   # coarser than the core's default so 60 Hz stays within reach of a laptop
+
+WHEN = {"live": "takes effect on the next frame",
+        "reset": "applies on ~/reset (rebuilds the simulation)",
+        "startup": "read-only once the node runs"}
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    name: str
+    default: object
+    doc: str
+    when: str                      # live | reset | startup
+    range: tuple | None = None     # (lo, hi) for numbers
+    unit: str = ""
+    lo_open: bool = False
+    integer: bool = False
+    choices: tuple | None = None
+    sim_field: bool = False        # a SimConfig field (validated by the core's check_field)
+    allowed: str = ""              # how to describe the allowed values, where no range says it
+
+    def describe_range(self) -> str:
+        if self.sim_field:
+            return describe_range(_field(self.name))
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.range is None:
+            return self.allowed or "any text"
+        lo, hi = self.range
+        left = "(" if self.lo_open else "["
+        return f"a number in {left}{lo:g}, {hi:g}] {self.unit}".rstrip()
+
+    def check(self, value) -> str | None:
+        """Why `value` is not allowed, or None. Types and closed ranges are also checked by
+        rclpy from the descriptor; this adds open bounds, choices and the core's own rules."""
+        if self.sim_field:
+            try:
+                check_field(_field(self.name), value)
+            except ValueError as e:
+                return str(e)
+            return None
+        if self.choices is not None:
+            return None if value in self.choices else \
+                f"{self.name} = {value!r} is not allowed: must be {self.describe_range()}"
+        if self.range is not None:
+            lo, hi = self.range
+            v = float(value)
+            if not math.isfinite(v) or v < lo or v > hi or (self.lo_open and v <= lo):
+                return f"{self.name} = {value!r} is not allowed: must be {self.describe_range()}"
+        return None
+
+    def descriptor(self) -> ParameterDescriptor:
+        d = ParameterDescriptor(
+            name=self.name, type=_ros_type(self.default), read_only=self.when == "startup",
+            description=f"{self.doc}; {WHEN[self.when]}",
+            additional_constraints=self.describe_range())
+        if self.range is not None and not isinstance(self.default, bool):
+            lo, hi = self.range
+            if self.integer:
+                d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+            else:
+                d.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                             to_value=float(hi), step=0.0)]
+        return d
+
+
+def _field(name: str) -> dataclasses.Field:
+    return next(f for f in dataclasses.fields(SimConfig) if f.name == name)
+
+
+def _ros_type(value) -> int:
+    if isinstance(value, bool):
+        return ParameterType.PARAMETER_BOOL
+    if isinstance(value, int):
+        return ParameterType.PARAMETER_INTEGER
+    if isinstance(value, float):
+        return ParameterType.PARAMETER_DOUBLE
+    return ParameterType.PARAMETER_STRING
+
+
+def _from_sim_field(f: dataclasses.Field) -> ParamSpec:
+    md = f.metadata
+    default = NODE_DX if f.name == "dx" else f.default
+    if "range" in md and not md.get("integer"):
+        default = float(default)    # ROS parameters are typed: a double must start as a float
+    return ParamSpec(f.name, default, md["doc"], "reset" if f.name in REBUILD_FIELDS else "live",
+                     range=md.get("range"), unit=md.get("unit", ""), lo_open=md.get("lo_open", False),
+                     integer=md.get("integer", False), choices=md.get("choices"), sim_field=True)
+
+
+NODE_PARAMS = (
+    ParamSpec("scene", "dam_break", "initial condition", "reset", choices=tuple(SCENES)),
+    ParamSpec("container_width", 0.0, "initial container width (0 = the scene's own)", "reset",
+              range=(0.0, 1e4), unit="m"),
+    ParamSpec("container_height", 0.0, "initial container height (0 = the scene's own)", "reset",
+              range=(0.0, 1e4), unit="m"),
+    ParamSpec("frame_rate", 60.0, "frames per wall-clock second (timer rate)", "live",
+              range=(1.0, 1000.0), unit="Hz"),
+    ParamSpec("real_time_factor", 1.0,
+              "simulated seconds per wall-clock second; each frame advances period x this", "live",
+              range=(0.0, 100.0), lo_open=True),
+    ParamSpec("frame_id", "map", "frame of the published cloud and container", "live"),
+    ParamSpec("rerun", "off", "where the rerun recording goes", "startup",
+              allowed="off, save:PATH (.rrd file), spawn (a viewer) or connect:URL"),
+    ParamSpec("rerun_rate", 30.0, "rerun logs per simulated second", "live",
+              range=(0.0, 1000.0), unit="Hz", lo_open=True),
+)
+
+SPECS = {s.name: s for s in NODE_PARAMS + tuple(_from_sim_field(f)
+                                                 for f in dataclasses.fields(SimConfig))}
+SIM_FIELDS = tuple(s.name for s in SPECS.values() if s.sim_field)
+
+
+def markdown_table() -> str:
+    """The parameter table for the README (docs/node.md)."""
+    rows = ["| parameter | default | allowed | applies | description |",
+            "|---|---|---|---|---|"]
+    for s in SPECS.values():
+        cells = (f"`{s.name}`", f"`{s.default!r}`", s.describe_range(), s.when, s.doc)
+        rows.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return "\n".join(rows)

@@ -1,0 +1,147 @@
+"""sph_demo: the whole product in one command.
+
+Runs the sph_sim node (default scene) for about ten simulated seconds while a scripted
+sequence of container sizes is published on `container_size`, records everything to
+sph_demo.rrd, then prints a summary and how to open the recording.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import rclpy
+from geometry_msgs.msg import Vector3
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from sph_ros.bridge import qos
+from sph_ros.cli import parse_options
+from sph_ros.node import SphSim
+
+# (fraction of the run, width and height as fractions of the initial container)
+SCRIPT = (
+    (0.15, 0.60, 1.00),   # squeeze the breaking wave against the left wall
+    (0.35, 0.60, 0.75),   # lower the lid as well
+    (0.55, 1.00, 0.60),   # wide and low: the liquid spreads out
+    (0.75, 0.45, 1.00),   # narrow and tall: the column rises
+    (0.90, 1.00, 1.00),   # back to the start
+)
+MIN_FILL = 1.3   # keep each scripted size this many times the liquid's area (the node refuses less)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sph_demo", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--duration", type=float, default=10.0, metavar="SECONDS",
+                   help="simulated seconds to run (default: 10)")
+    p.add_argument("--output", default="sph_demo.rrd", metavar="FILE",
+                   help="rerun recording to write (default: sph_demo.rrd)")
+    p.add_argument("--scene", default="dam_break", help="initial scene (default: dam_break)")
+    p.add_argument("--dx", type=float, default=None, metavar="METRES",
+                   help="particle spacing (default: the node's)")
+    p.add_argument("--solver", default=None, help="pressure solver (default: the node's)")
+    return p
+
+
+def scripted_sizes(initial, liquid_area: float, duration: float):
+    """[(simulated time, width, height)] from SCRIPT, each tall enough to hold the liquid."""
+    W0, H0 = initial
+    out = []
+    for frac, fw, fh in SCRIPT:
+        w, h = fw * W0, fh * H0
+        h = max(h, MIN_FILL * liquid_area / w)
+        out.append((frac * duration, w, h))
+    return out
+
+
+class DemoScript(Node):
+    """Publishes each scripted size once the simulation's clock passes its time. The clock is
+    passed in (a callable returning simulated seconds), so this works against any source."""
+
+    def __init__(self, sizes, sim_time, **node_kwargs):
+        super().__init__("sph_demo_script", **node_kwargs)
+        self.sizes = list(sizes)
+        self.sim_time = sim_time
+        self.size_pub = self.create_publisher(Vector3, "container_size", qos.SIZE_LATCHED)
+        self.script_timer = self.create_timer(0.02, self._on_script_timer)
+        self.sent = []
+
+    def _on_script_timer(self) -> None:
+        while self.sizes and self.sim_time() >= self.sizes[0][0]:
+            t, w, h = self.sizes.pop(0)
+            self.size_pub.publish(Vector3(x=w, y=h))
+            self.sent.append((t, w, h))
+            print(f"  t = {t:5.2f} s: container -> {w:.2f} x {h:.2f} m", flush=True)
+
+
+def run(sim_node: SphSim, executor, duration: float) -> float:
+    began = last_report = time.monotonic()
+    while sim_node.sim.time < duration:
+        executor.spin_once(timeout_sec=0.05)
+        now = time.monotonic()
+        if now - last_report >= 2.0:
+            last_report = now
+            t = sim_node.sim.time
+            rate = t / (now - began)
+            eta = (duration - t) / rate if rate > 0 else float("nan")
+            W, H = sim_node.sim.container
+            print(f"  simulated {t:5.2f} / {duration:g} s  ({rate:.2f}x real time, about "
+                  f"{eta:.0f} s to go), walls {W:.2f} x {H:.2f} m", flush=True)
+    return time.monotonic() - began
+
+
+def summary(sim_node: SphSim, script: DemoScript, wall: float, output: str) -> str:
+    sim, d = sim_node.sim, sim_node.sim.diagnostics()
+    counts, stats = sim_node.counts, sim_node.pacer.stats()
+    size = os.path.getsize(output) / 1e6 if os.path.exists(output) else 0.0
+    return "\n".join([
+        "",
+        f"sph_demo: {sim.scene}, {sim.n} particles, dx = {sim.dx:g} m, {sim.config.solver}",
+        f"  simulated {sim.time:.2f} s in {wall:.1f} s of wall time "
+        f"({sim.time / wall:.2f}x real time), {stats['frames']} frames, "
+        f"{d['steps']} sub-steps",
+        f"  container sizes sent {len(script.sent)}, applied {counts['resizes']}, refused "
+        f"{counts['rejected_sizes']}; divergences {counts['divergences']}",
+        f"  final walls {d['container_width']:.2f} x {d['container_height']:.2f} m, max "
+        f"compression {100 * d['density_error_max']:.2f} %, kinetic energy "
+        f"{d['kinetic_energy']:.1f} J/m",
+        f"  recording: {output} ({size:.1f} MB)",
+        "",
+        f"open it with:  rerun {output}",
+    ])
+
+
+def main(args=None) -> int:
+    opts = parse_options(build_parser(), args)
+    overrides = [Parameter("scene", value=opts.scene),
+                 Parameter("rerun", value=f"save:{opts.output}")]
+    if opts.dx is not None:
+        overrides.append(Parameter("dx", value=opts.dx))
+    if opts.solver is not None:
+        overrides.append(Parameter("solver", value=opts.solver))
+    try:
+        with rclpy.init(args=args):
+            print(f"sph_demo: starting the node ({opts.scene}); the first run compiles the "
+                  "solver, which takes a while ...", flush=True)
+            with SphSim(parameter_overrides=overrides) as sim_node:
+                sim = sim_node.sim
+                sizes = scripted_sizes(sim.container, sim.n * sim.dx ** 2, opts.duration)
+                with DemoScript(sizes, lambda: sim_node.sim.time) as script, \
+                        SingleThreadedExecutor() as executor:
+                    executor.add_node(sim_node)
+                    executor.add_node(script)
+                    print(f"running {opts.duration:g} simulated seconds, recording to "
+                          f"{opts.output}", flush=True)
+                    wall = run(sim_node, executor, opts.duration)
+            # leaving the `with` destroyed the node, which finalised the recording
+            print(summary(sim_node, script, wall, opts.output))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        print(f"\ninterrupted; the recording so far is in {opts.output}")
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,341 @@
+"""sph_sim: steps the SPH liquid on a timer and publishes it.
+
+    ros2 run sph_ros sph_node            (or: sph_node, python -m sph_ros.node)
+        sub  container_size  geometry_msgs/Vector3        x = width, y = height [m], z ignored
+        pub  particles       sensor_msgs/PointCloud2      x, y(=0), z, vx, vz, density, pressure
+        pub  container       geometry_msgs/PolygonStamped the walls, latched
+        pub  /diagnostics    diagnostic_msgs/DiagnosticArray, 1 Hz
+        srv  ~/reset (Trigger), ~/pause (SetBool), ~/step (Trigger, one frame while paused)
+
+The node only wires ROS to the simulation; messages, parameters, pacing and rerun logging live in
+sph_ros.bridge. Everything runs on one executor thread, so callbacks never race the step.
+"""
+from __future__ import annotations
+
+import copy
+import functools
+import os
+import time
+
+# numba's OpenMP workers spin while they wait; beside the executor, DDS and rerun threads on a
+# small machine that costs 100x (seconds per frame). Passive waiting must be chosen before the
+# first parallel kernel starts the OpenMP runtime. (Belongs with the core's numba options.)
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import rclpy
+from geometry_msgs.msg import PolygonStamped, Vector3
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Header
+from std_srvs.srv import SetBool, Trigger
+
+from sph_ros.bridge import qos
+from sph_ros.bridge.container import apply_size, check_size_message, container_polygon
+from sph_ros.bridge.diagnostics import diagnostic_array
+from sph_ros.bridge.pacing import FramePacer
+from sph_ros.bridge.parameters import SIM_FIELDS, SPECS
+from sph_ros.bridge.pointcloud import NonFiniteCloud, cloud_from_simulation
+from sph_ros.bridge.rerun_log import RerunLog
+from sph_ros.core import Simulation, SimulationDiverged, scene_parameters
+
+DIAGNOSTICS_PERIOD = 1.0   # s
+WARN_THROTTLE = 2.0        # s between repeats of the same warning
+
+
+def _tolerates_shutdown(callback):
+    """SIGTERM shuts the context down from another thread, possibly halfway through a frame;
+    the publishers then fail. That frame is simply abandoned: spin() ends right after it."""
+    @functools.wraps(callback)
+    def guarded(self, *args):
+        try:
+            return callback(self, *args)
+        except _rclpy.RCLError:
+            if self.context.ok():
+                raise
+    return guarded
+
+
+class SphSim(Node):
+    def __init__(self, node_name: str = "sph_sim", **node_kwargs):
+        super().__init__(node_name, **node_kwargs)
+        for spec in SPECS.values():
+            self.declare_parameter(spec.name, spec.default, spec.descriptor())
+        self._check_startup_parameters()
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
+
+        self.sim = self._build_simulation()
+        self.pacer = FramePacer(self._param("frame_rate"), self._param("real_time_factor"))
+        self._warm_up()
+        self.recorder = RerunLog(self._param("rerun"), self._param("rerun_rate"))
+        self.frame_id = self._param("frame_id")
+        self.paused = False
+        self.counts = {"resizes": 0, "rejected_sizes": 0, "divergences": 0, "clouds": 0}
+        self._pending_size = None       # newest valid request, applied once per frame
+        self._pending_config = {}       # live SimConfig changes for the next frame
+        self._published_walls = None    # (W, H, frame_id) last sent on `container`
+        self._achieved_factor = 0.0
+        self._diverged_recently = False
+
+        self.particles_pub = self.create_publisher(PointCloud2, "particles", qos.CLOUD)
+        self.container_pub = self.create_publisher(PolygonStamped, "container", qos.CONTAINER)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        quiet = SubscriptionEventCallbacks(incompatible_qos=lambda event: None)
+        self.size_subs = [
+            self.create_subscription(Vector3, "container_size", self._on_container_size,
+                                     qos.SIZE_LIVE),
+            # volatile publishers are the live subscription's business: no warning for them here
+            self.create_subscription(Vector3, "container_size", self._on_container_size,
+                                     qos.SIZE_LATCHED, event_callbacks=quiet),
+        ]
+        self.reset_srv = self.create_service(Trigger, "~/reset", self._on_reset)
+        self.pause_srv = self.create_service(SetBool, "~/pause", self._on_pause)
+        self.step_srv = self.create_service(Trigger, "~/step", self._on_step)
+        self.frame_timer = self.create_timer(self.pacer.period, self._on_frame_timer)
+        self.diagnostics_timer = self.create_timer(DIAGNOSTICS_PERIOD, self._on_diagnostics_timer)
+        self.get_logger().info(
+            f"{self.sim.scene}: {self.sim.n} particles, dx = {self.sim.dx:g} m, "
+            f"{self.sim.config.solver}, container {_size_text(self.sim.container)}, "
+            f"{1.0 / self.pacer.period:g} Hz x {self.pacer.real_time_factor:g} real time, "
+            f"rerun {self._param('rerun')}")
+
+    # ---- set-up -----------------------------------------------------------------------------
+    def _param(self, name: str):
+        return self.get_parameter(name).value
+
+    def _check_startup_parameters(self) -> None:
+        # rclpy checks types and closed ranges on declare; choices and open bounds are ours
+        reasons = [r for r in (s.check(self._param(s.name)) for s in SPECS.values()) if r]
+        if reasons:
+            raise ValueError("invalid parameters: " + "; ".join(reasons))
+
+    def _build_simulation(self) -> Simulation:
+        """A fresh simulation from the current parameters (ValueError if they do not fit)."""
+        scene = self._param("scene")
+        kwargs = {name: self._param(name) for name in SIM_FIELDS}
+        scene_params = scene_parameters(scene)
+        for key in ("width", "height"):
+            value = self._param(f"container_{key}")
+            if value > 0.0:
+                if key not in scene_params:
+                    raise ValueError(f"scene {scene!r} has no container {key} to set")
+                kwargs[key] = value
+        return Simulation.from_scene(scene, **kwargs)
+
+    def _warm_up(self) -> None:
+        """Compile the numba kernels on a throw-away copy, before the timer starts, so the first
+        frames are not late and the real run still starts at t = 0."""
+        t0 = time.perf_counter()
+        try:
+            copy.deepcopy(self.sim).advance(self.pacer.sim_step)
+        except SimulationDiverged as e:
+            self.get_logger().warning(f"warm-up frame diverged ({e}); continuing")
+        if not self.context.ok():   # SIGTERM while compiling: stop before opening anything
+            raise ExternalShutdownException()
+        self.get_logger().info(f"JIT warm-up took {time.perf_counter() - t0:.2f} s")
+
+    # ---- frames -----------------------------------------------------------------------------
+    @_tolerates_shutdown
+    def _on_frame_timer(self) -> None:
+        self.pacer.frame_started()
+        self._apply_pending()
+        simulated = 0.0 if self.paused else self._advance()
+        self._publish_frame()
+        self.pacer.frame_done(simulated)
+        if simulated and self.pacer.last_work > self.pacer.period:
+            self.get_logger().warning(
+                f"frames take {1e3 * self.pacer.last_work:.1f} ms > period "
+                f"{1e3 * self.pacer.period:.1f} ms: about "
+                f"{simulated / self.pacer.last_work:.2f}x real time "
+                f"(requested {self.pacer.real_time_factor:g}x), "
+                f"{self.pacer.dropped_frames} frames dropped so far; lower frame_rate or "
+                "real_time_factor, or raise dx", throttle_duration_sec=10.0)
+
+    def _advance(self) -> float:
+        """One frame of simulated time; returns the seconds advanced (0 if it diverged and the
+        scene had to be rebuilt)."""
+        try:
+            self.sim.advance(self.pacer.sim_step)
+        except SimulationDiverged as e:
+            self.counts["divergences"] += 1
+            self._diverged_recently = True
+            self.get_logger().error(f"{e}; rebuilding the scene")
+            self.recorder.note(f"diverged: {e}; scene rebuilt", level="ERROR")
+            try:
+                self._replace_simulation(self._build_simulation())
+            except ValueError as why:   # parameters changed since start no longer build
+                self.paused = True
+                self.get_logger().error(f"cannot rebuild ({why}); paused at the last good "
+                                        "state: fix the parameters and call ~/reset")
+            return 0.0
+        return self.pacer.sim_step
+
+    def _apply_pending(self) -> None:
+        """What arrived since the last frame; also while paused, so a refusal is immediate."""
+        if self._pending_config:
+            changes, self._pending_config = self._pending_config, {}
+            try:
+                self.sim.update_config(**changes)
+            except ValueError as e:
+                self.get_logger().error(f"could not apply {changes}: {e}")
+        if self._pending_size is not None:
+            size, self._pending_size = self._pending_size, None
+            if size != tuple(self.sim.container_target):
+                try:
+                    apply_size(self.sim, *size)
+                    self.counts["resizes"] += 1
+                except ValueError as e:
+                    self._reject(str(e))
+
+    def _publish_frame(self) -> None:
+        header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.frame_id)
+        walls = (*self.sim.container, self.frame_id)
+        if walls != self._published_walls:
+            self.container_pub.publish(container_polygon(header, *self.sim.container))
+            self._published_walls = walls
+        if self.particles_pub.get_subscription_count() > 0:   # nobody listening: build nothing
+            try:
+                self.particles_pub.publish(cloud_from_simulation(header, self.sim))
+                self.counts["clouds"] += 1
+            except NonFiniteCloud as e:
+                self.get_logger().error(str(e), throttle_duration_sec=WARN_THROTTLE)
+        if self.recorder.enabled:
+            values = self.sim.diagnostics()
+            values["real_time_factor"] = self._achieved_factor
+            self.recorder.log(self.sim, values)
+
+    def _replace_simulation(self, sim: Simulation) -> None:
+        self.recorder.restart(self.sim.time)
+        self.sim = sim
+        self._pending_size = None
+        self._pending_config = {}
+
+    # ---- container size ---------------------------------------------------------------------
+    def _on_container_size(self, msg: Vector3) -> None:
+        # only cheap checks here; the newest valid size is applied once, on the next frame
+        try:
+            self._pending_size = check_size_message(msg, self.sim.config.max_container_size)
+        except ValueError as e:
+            self._reject(str(e))
+
+    def _reject(self, reason: str) -> None:
+        self.counts["rejected_sizes"] += 1
+        self.get_logger().warning(
+            f"container_size rejected ({self.counts['rejected_sizes']} so far): {reason}; "
+            f"walls unchanged at {_size_text(self.sim.container_target)}",
+            throttle_duration_sec=WARN_THROTTLE)
+
+    # ---- services ---------------------------------------------------------------------------
+    def _on_reset(self, request, response):
+        try:
+            sim = self._build_simulation()
+        except ValueError as e:
+            response.success, response.message = False, f"reset refused, nothing changed: {e}"
+            return response
+        self.recorder.note(f"reset: {sim.scene}, {sim.n} particles, dx = {sim.dx:g} m")
+        self._replace_simulation(sim)
+        self._publish_frame()
+        response.success = True
+        response.message = (f"{sim.scene} rebuilt: {sim.n} particles, dx = {sim.dx:g} m, "
+                            f"{sim.config.solver}, container {_size_text(sim.container)}")
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_pause(self, request, response):
+        self.paused = bool(request.data)
+        response.success = True
+        response.message = f"{'paused' if self.paused else 'running'} at t = {self.sim.time:.4f} s"
+        return response
+
+    def _on_step(self, request, response):
+        if not self.paused:
+            response.success = False
+            response.message = "~/step runs one frame only while paused; call ~/pause true first"
+            return response
+        self._apply_pending()
+        self._advance()
+        self._publish_frame()
+        response.success = True
+        response.message = f"t = {self.sim.time:.4f} s"
+        return response
+
+    # ---- parameters -------------------------------------------------------------------------
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        """Validation only (rclpy has already checked types, read-only and closed ranges)."""
+        for p in params:
+            spec = SPECS.get(p.name)
+            reason = spec.check(p.value) if spec else None
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    def _on_parameters_set(self, params) -> None:
+        """Side effects of accepted parameters: live ones now or on the next frame."""
+        for p in params:
+            spec = SPECS.get(p.name)
+            if spec is None:
+                continue
+            if spec.when == "reset":
+                self.get_logger().info(f"{p.name} = {p.value!r} applies on ~/reset")
+            elif spec.sim_field:
+                self._pending_config[p.name] = p.value
+            elif p.name in ("frame_rate", "real_time_factor"):
+                self.pacer.configure(self._param("frame_rate"), self._param("real_time_factor"))
+                self.frame_timer.timer_period_ns = int(round(1e9 * self.pacer.period))
+            elif p.name == "frame_id":
+                self.frame_id = p.value
+            elif p.name == "rerun_rate":
+                self.recorder.rate = p.value
+
+    # ---- diagnostics ------------------------------------------------------------------------
+    @_tolerates_shutdown
+    def _on_diagnostics_timer(self) -> None:
+        self._achieved_factor = self.pacer.achieved_factor()
+        values = self.sim.diagnostics()
+        values.update(self.pacer.stats())
+        values.update(self.counts)
+        values.update(real_time_factor=self._achieved_factor,
+                      real_time_factor_requested=self.pacer.real_time_factor,
+                      paused=self.paused, scene=self.sim.scene,
+                      target_width=self.sim.container_target[0],
+                      target_height=self.sim.container_target[1])
+        requested = self.pacer.real_time_factor
+        if self._diverged_recently:
+            level, message = "error", "diverged; scene rebuilt"
+        elif self.paused:
+            level, message = "ok", "paused"
+        elif self._achieved_factor < 0.9 * requested:
+            level = "warn"
+            message = f"behind real time: {self._achieved_factor:.2f}x of {requested:g}x"
+        else:
+            level, message = "ok", f"running at {self._achieved_factor:.2f}x real time"
+        self._diverged_recently = False
+        header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self.frame_id)
+        self.diagnostics_pub.publish(diagnostic_array(
+            header, f"{self.get_name()}: simulation", "sph_ros", level, message, values))
+
+    # ---- shutdown ---------------------------------------------------------------------------
+    def destroy_node(self) -> None:
+        self.recorder.close()   # finalise the recording even when ROS is already shut down
+        super().destroy_node()
+
+
+def _size_text(size) -> str:
+    return f"{size[0]:.3g} x {size[1]:.3g} m"
+
+
+def main(args=None):
+    try:
+        with rclpy.init(args=args), SphSim() as node:
+            rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,52 @@
+"""Slow, obviously correct all-pairs twins of the fast numba passes (stumpy's tests/naive.py
+idea): every fast pass is compared with these on small random inputs."""
+from __future__ import annotations
+
+import numpy as np
+
+from sph_ros.core.kernels import kernel_dw_array, kernel_w_array
+
+
+def neighbour_sets(pos, radius):
+    """{i: set of j != i with |x_i - x_j| < radius} by brute force."""
+    d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2)
+    return {i: set(np.flatnonzero((d[i] < radius) & (np.arange(len(pos)) != i))) for i in range(len(pos))}
+
+
+def mirror_images(pos, vel, W, H, R, vW=0.0, vH=0.0):
+    """Images of every particle within R of a wall: across each near wall, and across both at a
+    corner. Returns (image positions, image velocities, source index)."""
+    P, V, S = [], [], []
+    for i, ((x, y), (vx, vy)) in enumerate(zip(pos, vel)):
+        xr = [(-x, -vx)] if x < R else ([(2 * W - x, 2 * vW - vx)] if W - x < R else [])
+        yr = [(-y, -vy)] if y < R else ([(2 * H - y, 2 * vH - vy)] if H - y < R else [])
+        for (ix, ivx) in xr:
+            P.append((ix, y)); V.append((ivx, vy)); S.append(i)
+        for (iy, ivy) in yr:
+            P.append((x, iy)); V.append((vx, ivy)); S.append(i)
+        for (ix, ivx) in xr:
+            for (iy, ivy) in yr:
+                P.append((ix, iy)); V.append((ivx, ivy)); S.append(i)
+    return np.array(P).reshape(-1, 2), np.array(V).reshape(-1, 2), np.array(S, dtype=int)
+
+
+def density(pos, images, mass, kid, R, lattice):
+    """rho_i = m (sum over fluid incl. self + sum over images) W / S."""
+    allp = np.vstack([pos, images])
+    r = np.linalg.norm(pos[:, None, :] - allp[None, :, :], axis=2)
+    return mass * kernel_w_array(kid, r, R).sum(axis=1) / lattice
+
+
+def pressure_acceleration(pos, rho, p, images, img_rho, img_p, mass, kid, R):
+    """a_i = -sum_j m (p_i/rho_i^2 + p_j/rho_j^2) dW/dr r_ij/|r_ij| over fluid and images."""
+    allp = np.vstack([pos, images])
+    allrho = np.concatenate([rho, img_rho])
+    allpr = np.concatenate([p, img_p])
+    acc = np.zeros_like(pos)
+    for i in range(len(pos)):
+        d = pos[i] - allp
+        r = np.linalg.norm(d, axis=1)
+        m = r > 0
+        coef = -mass * (p[i] / rho[i] ** 2 + allpr[m] / allrho[m] ** 2) * kernel_dw_array(kid, r[m], R) / r[m]
+        acc[i] = (coef[:, None] * d[m]).sum(axis=0)
+    return acc

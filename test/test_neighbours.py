@@ -1,0 +1,75 @@
+"""The uniform-grid neighbour list equals brute force; wall images equal their naive twins."""
+import numpy as np
+import pytest
+
+from naive import mirror_images, neighbour_sets
+from sph_ros.core.neighbours import NeighbourList
+from sph_ros.core.walls import Ghosts
+
+
+def fast_sets(pos, radius, width=8):
+    nl = NeighbourList(radius, width=width)
+    order = nl.sort(pos)
+    nl.build(pos[order])
+    # map back from cell order to the caller's indices
+    return {int(order[i]): {int(order[j]) for j in nl.nbr[i, :nl.count[i]]} for i in range(len(pos))}, nl
+
+
+def clustered(rng, n):
+    centres = rng.uniform(0.2, 0.8, size=(5, 2))
+    return np.clip(centres[rng.integers(0, 5, n)] + rng.normal(0, 0.02, (n, 2)), 0, 1)
+
+
+@pytest.mark.parametrize("layout", ["uniform", "clustered", "on_walls", "line"])
+def test_grid_neighbours_equal_brute_force(layout):
+    rng = np.random.default_rng(7)
+    if layout == "uniform":
+        pos = rng.uniform(0, 1, (600, 2))
+    elif layout == "clustered":
+        pos = clustered(rng, 600)
+    elif layout == "on_walls":
+        # particles exactly on the container walls and corners, and exact duplicates
+        pos = rng.uniform(0, 1, (300, 2))
+        pos[:50, 0] = 0.0
+        pos[50:100, 0] = 1.0
+        pos[100:150, 1] = 0.0
+        pos[150:200, 1] = 1.0
+        pos[200:210] = [[0.0, 0.0]] * 5 + [[1.0, 1.0]] * 5
+    else:
+        pos = np.column_stack([np.linspace(0, 50, 400), np.zeros(400)])  # 1-D, huge extent
+    radius = 0.07
+    got, nl = fast_sets(pos, radius)
+    assert got == neighbour_sets(pos, radius)
+    # the clustered set overflows the initial width of 8 and must have widened
+    if layout == "clustered":
+        assert nl.width > 8
+
+
+def test_sparse_spray_over_a_huge_box_keeps_the_grid_small():
+    rng = np.random.default_rng(3)
+    pos = np.vstack([rng.uniform(0, 1, (200, 2)), [[5000.0, 5000.0]]])
+    got, nl = fast_sets(pos, 0.05)
+    assert got == neighbour_sets(pos, 0.05)
+    nx, ny = nl.fluid_grid.geometry[3:]
+    assert nx * ny <= max(4 * len(pos), 1024)
+
+
+def test_ghosts_join_the_neighbour_list():
+    rng = np.random.default_rng(11)
+    W, H, R = 1.0, 0.8, 0.09
+    pos = rng.uniform(0, 1, (400, 2)) * [W, H]
+    vel = rng.normal(0, 1, (400, 2))
+    g = Ghosts()
+    g.build(pos, vel, W, H, 0.3, -0.2, R)
+    ipos, ivel, isrc = mirror_images(pos, vel, W, H, R, vW=0.3, vH=-0.2)
+    key = lambda P, V, S: sorted(zip(S.tolist(), np.round(P, 12).tolist(), np.round(V, 12).tolist()))
+    assert key(g.pos, g.vel, g.src) == key(ipos, ivel, isrc)
+    nl = NeighbourList(R)
+    order = nl.sort(pos)
+    go = nl.build(pos[order], g.pos)
+    gp = g.pos[go]
+    allp = np.vstack([pos[order], gp])
+    for i in range(len(pos)):
+        d = np.linalg.norm(allp - allp[i], axis=1)
+        expect = set(np.flatnonzero(d < R)) - {i}
+        assert set(nl.nbr[i, :nl.count[i]].tolist()) == expect

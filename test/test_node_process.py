@@ -1,0 +1,154 @@
+"""sph_node as its own process, as users run it: sizes go in over DDS, clouds come out, a signal
+ends it with exit code 0 and a recording that `rerun rrd verify` accepts. The user tools are
+run against it the same way."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from geometry_msgs.msg import Vector3
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+from sensor_msgs.msg import PointCloud2
+
+from sph_ros.bridge import qos
+from sph_ros.bridge.pointcloud import read_cloud
+
+pytestmark = pytest.mark.timeout(120)
+
+REPO = Path(__file__).resolve().parents[1]
+RERUN = Path(sys.executable).with_name("rerun")
+NODE_ARGS = ["-p", "scene:=tank", "-p", "dx:=0.1", "-p", "frame_rate:=30.0"]
+
+
+def ros_env(domain_id: int) -> dict:
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               PYTHONUNBUFFERED="1")
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
+    return env
+
+
+def start_node(domain_id, recording: Path, log: Path):
+    cmd = [sys.executable, "-m", "sph_ros.node", "--ros-args", *NODE_ARGS,
+           "-p", f"rerun:=save:{recording}"]
+    return subprocess.Popen(cmd, env=ros_env(domain_id), stdout=log.open("w"),
+                            stderr=subprocess.STDOUT, cwd=recording.parent)
+
+
+def run_tool(domain_id, module, *args, timeout=60):
+    return subprocess.run([sys.executable, "-m", module, *args], env=ros_env(domain_id),
+                          capture_output=True, text=True, timeout=timeout)
+
+
+class Client:
+    """The test's side of the wire: a size publisher and a cloud subscriber."""
+
+    def __init__(self, domain_id):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node("process_test", context=self.context)
+        self.sizes = self.node.create_publisher(Vector3, "container_size", qos.SIZE_LATCHED)
+        self.clouds = []
+        self.node.create_subscription(PointCloud2, "particles", self.clouds.append,
+                                      qos.CLOUD_READER)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, done, timeout):
+        end = time.monotonic() + timeout
+        while not done() and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+        return done()
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
+@pytest.fixture
+def client(ros_domain_id):
+    c = Client(ros_domain_id)
+    yield c
+    c.close()
+
+
+def stop(proc, sig, log: Path) -> str:
+    proc.send_signal(sig)
+    try:
+        proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise
+    return log.read_text()
+
+
+def verify(recording: Path):
+    out = subprocess.run([str(RERUN), "rrd", "verify", str(recording)], capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 0, out.stdout + out.stderr
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_node_process_resizes_publishes_and_exits_cleanly(tmp_path, ros_domain_id, client, sig):
+    recording, log = tmp_path / "run.rrd", tmp_path / "node.log"
+    proc = start_node(ros_domain_id, recording, log)
+    try:
+        # startup includes loading the compiled solver; then clouds flow
+        assert client.spin_until(lambda: client.clouds, timeout=60), log.read_text()
+        n = client.clouds[-1].width
+        assert n == 200
+        client.sizes.publish(Vector3(x=1.5, y=2.0))
+
+        def walls_moved_in():
+            pts = read_cloud(client.clouds[-1])
+            return pts["x"].max() <= 1.5 and pts["z"].mean() > 0.58
+
+        assert client.spin_until(walls_moved_in, timeout=40), log.read_text()
+        pts = read_cloud(client.clouds[-1])
+        assert np.all(pts["y"] == 0.0) and np.isfinite(pts.view(np.float32)).all()
+    finally:
+        text = stop(proc, sig, log)
+    assert proc.returncode == 0, text
+    assert "Traceback" not in text, text
+    assert "JIT warm-up took" in text
+    verify(recording)
+
+
+def test_user_tools_against_a_running_node(tmp_path, ros_domain_id, client):
+    recording, log = tmp_path / "tools.rrd", tmp_path / "node.log"
+    proc = start_node(ros_domain_id, recording, log)
+    try:
+        assert client.spin_until(lambda: client.clouds, timeout=60), log.read_text()
+        out = run_tool(ros_domain_id, "sph_ros.cli.resize", "1.6", "1.5", "--ramp", "0.5",
+                       "--steps", "5")
+        assert out.returncode == 0, out.stdout + out.stderr
+        assert "[5/5] 1.600 x 1.500 m" in out.stdout
+        assert client.spin_until(lambda: read_cloud(client.clouds[-1])["x"].max() <= 1.6, 40)
+
+        out = run_tool(ros_domain_id, "sph_ros.cli.listen", "--count", "2", "--period", "0.5",
+                       "--timeout", "20")
+        assert out.returncode == 0, out.stdout + out.stderr
+        assert "N = 200" in out.stdout and "density [" in out.stdout
+
+        out = run_tool(ros_domain_id, "sph_ros.cli.resize", "nan", "1.5")
+        assert out.returncode == 2 and "not a positive length" in out.stderr
+        client.sizes.publish(Vector3(x=float("nan"), y=1.5))   # sent anyway: the node says no
+        assert client.spin_until(lambda: "container_size rejected" in log.read_text(), 10)
+    finally:
+        text = stop(proc, signal.SIGINT, log)
+    assert proc.returncode == 0, text
+    verify(recording)
+
+
+def test_tools_explain_themselves():
+    for module in ("sph_ros.cli.resize", "sph_ros.cli.listen", "sph_ros.cli.demo"):
+        out = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True,
+                             text=True, timeout=60, env=ros_env(0))
+        assert out.returncode == 0 and "usage:" in out.stdout, out.stderr

@@ -1,0 +1,52 @@
+"""Each fast pass equals its naive all-pairs twin; pair forces conserve momentum."""
+import numpy as np
+import pytest
+
+import naive
+from sph_ros.core import SimConfig, Simulation
+
+
+def random_sim(kernel, rng, n=300, W=1.0, H=0.8, gravity=9.81, **kw):
+    cfg = SimConfig(dx=0.04, kernel=kernel, gravity=gravity, reference_height=0.5, **kw)
+    pos = rng.uniform(0.0, 1.0, (n, 2)) * [W, H]
+    vel = rng.normal(0.0, 0.5, (n, 2))
+    return Simulation(cfg, pos, (W, H), vel)
+
+
+@pytest.mark.parametrize("kernel", ["poly6_spiky", "wendland_c2"])
+def test_density_and_pressure_passes_match_naive(kernel):
+    rng = np.random.default_rng(5)
+    sim = random_sim(kernel, rng)
+    cfg, P = sim.config, sim.particles
+    images, _, src = naive.mirror_images(P.pos, P.vel, *sim.container, cfg.support)
+    rho = naive.density(P.pos, images, cfg.mass, sim._density_kernel, cfg.support, sim._lattice)
+    np.testing.assert_allclose(P.rho, rho, rtol=1e-12)
+
+    acc = np.zeros_like(P.pos)
+    p_all = sim.with_ghosts(P.p, hydrostatic=True)
+    sim.pressure_acceleration(p_all, acc)
+    img_p = np.maximum(P.p[src] + cfg.rest_density * cfg.gravity * (P.pos[src, 1] - images[:, 1]), 0.0)
+    expect = naive.pressure_acceleration(P.pos, P.rho, P.p, images, P.rho[src], img_p, cfg.mass,
+                                         sim._gradient_kernel, cfg.support)
+    np.testing.assert_allclose(acc, expect, rtol=1e-9, atol=1e-9 * np.abs(expect).max())
+
+
+@pytest.mark.parametrize("kernel", ["poly6_spiky", "wendland_c2"])
+def test_internal_forces_conserve_momentum(kernel):
+    # A blob far from the walls, gravity off, every pair term on: the total momentum may change
+    # only by round-off, because every pair force is antisymmetric.
+    rng = np.random.default_rng(2)
+    cfg = SimConfig(dx=0.02, kernel=kernel, gravity=0.0, sound_speed=20.0, artificial_viscosity=0.3,
+                    viscosity=1e-3, near_pressure=0.05, clamp_negative_pressure=False)
+    pos = rng.uniform(1.7, 2.3, (900, 2))          # randomly packed: strong pressure forces
+    vel = rng.normal(0.0, 0.3, (900, 2))
+    sim = Simulation(cfg, pos, (4.0, 4.0), vel)
+    p0 = cfg.mass * sim.velocities.sum(axis=0)
+    sim.advance(0.01)
+    assert sim.ghosts.n == 0  # no wall is near: only internal forces acted
+    steps = sim.diagnostics()["steps"]
+    p1 = cfg.mass * sim.velocities.sum(axis=0)
+    # scale: the momentum the forces moved, sum_steps sum_i m |a_i| dt, bounded by m n vmax
+    moved = cfg.mass * np.abs(sim.velocities).sum()
+    assert steps > 10
+    assert np.all(np.abs(p1 - p0) <= 1e-12 * moved * steps)

@@ -1,0 +1,125 @@
+"""The simulation as physics: hydrostatics, containment, resize, dam break, divergence guard."""
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from sph_ros.core import (ContainerClampWarning, SimConfig, Simulation, SimulationDiverged)
+
+
+def inside(sim, tol=0.0):
+    x, y = sim.positions.T
+    W, H = sim.container
+    return bool(np.all((x >= -tol) & (x <= W + tol) & (y >= -tol) & (y <= H + tol)))
+
+
+def test_tank_at_rest_stays_at_rest_with_hydrostatic_pressure():
+    depth, g = 1.0, 9.81
+    sim = Simulation.from_scene("tank", dx=0.04, depth=depth, width=1.0, height=1.3)
+    sim.advance(1.0)
+    d = sim.diagnostics()
+    v_ref = math.sqrt(2 * g * depth)
+    # weakly compressible by design: c0 = 10 v_ref, so compression stays below (v_ref/c0)^2 = 1 %
+    assert d["density_error_max"] < (v_ref / sim.config.c0) ** 2
+    assert d["max_speed"] < 0.02 * v_ref
+    assert d["wall_corrections"] == 0
+    # bottom row: p = rho0 g (depth - y), within 3 % (SPH smoothing over one support at the wall)
+    y = sim.positions[:, 1]
+    floor = y < sim.config.dx
+    expected = sim.config.rest_density * g * (depth - y[floor])
+    assert np.mean(sim.pressures[floor]) == pytest.approx(np.mean(expected), rel=0.03)
+
+
+@pytest.mark.parametrize("kernel", ["poly6_spiky", "wendland_c2"])
+def test_dam_break_front_moves_and_stays_finite(kernel):
+    extra = {"near_pressure": 0.05} if kernel == "poly6_spiky" else {}
+    sim = Simulation.from_scene("dam_break", dx=0.05, kernel=kernel, **extra)
+    a = 1.0
+    sim.advance(0.3)
+    x = sim.positions[:, 0]
+    assert np.all(np.isfinite(sim.positions)) and np.all(np.isfinite(sim.velocities))
+    # Martin & Moyce: at T = t sqrt(2g/a) = 1.33 the front has reached about Z = 1.9
+    assert 1.4 * a < x.max() < 2.6 * a
+    assert inside(sim)
+
+
+def test_no_particle_leaves_during_a_fast_shrink():
+    sim = Simulation.from_scene("dam_break", dx=0.05, wall_speed=5.0)
+    sim.advance(0.2)
+    with pytest.warns(ContainerClampWarning):
+        r = sim.resize(0.1, 0.1)          # far below the liquid's area: clamped to the minimum
+    assert r.clamped and r.width * r.height >= sim.config.min_fill_ratio * sim.n * sim.dx ** 2 - 1e-9
+    for _ in range(5000):
+        sim.step()
+        assert inside(sim)
+        if sim.container == (r.width, r.height):
+            break
+    assert sim.container == (r.width, r.height)
+    for _ in range(200):          # and the squeezed liquid stays in
+        sim.step()
+        assert inside(sim)
+    assert np.all(np.isfinite(sim.velocities))
+
+
+def test_walls_move_at_the_configured_speed_and_push_the_liquid():
+    sim = Simulation.from_scene("tank", dx=0.05, depth=0.5, width=2.0, height=1.5, wall_speed=1.0)
+    x_before = sim.positions[:, 0].max()
+    sim.resize(1.2, 1.5)
+    sim.advance(0.2)
+    W, _ = sim.container
+    assert W == pytest.approx(2.0 - 0.2, abs=1e-9)        # 1 m/s for 0.2 s
+    sim.advance(1.0)
+    assert sim.container[0] == pytest.approx(1.2)
+    assert sim.positions[:, 0].max() <= 1.2 < x_before
+    assert sim.positions[:, 1].max() > 0.5 + 0.1          # pushed liquid rose
+
+
+@pytest.mark.parametrize("size", [(math.nan, 1.0), (1.0, math.inf), (0.0, 1.0), (-2.0, 1.0),
+                                  (1e9, 1.0), ("2", 1.0), (True, 1.0)])
+def test_invalid_resize_raises_and_changes_nothing(size):
+    sim = Simulation.from_scene("tank", dx=0.05)
+    sim.advance(0.01)
+    before = (sim.positions.copy(), sim.velocities.copy(), sim.container, sim.container_target, sim.time)
+    with pytest.raises(ValueError, match="container"):
+        sim.resize(*size)
+    assert np.array_equal(sim.positions, before[0]) and np.array_equal(sim.velocities, before[1])
+    assert (sim.container, sim.container_target, sim.time) == before[2:]
+
+
+def test_positions_keep_particle_identity_across_reordering():
+    sim = Simulation.from_scene("dam_break", dx=0.05)
+    p0 = sim.positions
+    sim.step()
+    sim.step()
+    # the internal arrays are re-sorted every step; the public view must not be permuted
+    assert np.max(np.linalg.norm(sim.positions - p0, axis=1)) < 0.1 * sim.dx
+
+
+def test_divergence_is_caught_and_the_last_good_state_kept():
+    cfg = SimConfig(dx=0.05, reference_height=1.0)
+    pos = np.array([[0.5, 0.5], [0.52, 0.5], [1.0, 1.0]])
+    vel = np.array([[1e300, 0.0], [0.0, 0.0], [0.0, 0.0]])  # finite, but |v|^2 overflows
+    sim = Simulation(cfg, pos, (2.0, 2.0), vel)
+    with pytest.raises(SimulationDiverged) as err:
+        sim.advance(0.1)
+    assert err.value.step == 1 and err.value.quantity in ("velocities", "accelerations", "positions")
+    assert "step 1" in str(err.value)
+    assert sim.time == 0.0 and np.array_equal(sim.velocities, vel) and np.array_equal(sim.positions, pos)
+
+
+def test_advance_lands_exactly_on_the_requested_time():
+    sim = Simulation.from_scene("tank", dx=0.05)
+    k = sim.advance(1 / 60)
+    assert k >= 1 and sim.time == pytest.approx(1 / 60, abs=1e-15)
+    assert sim.diagnostics()["substeps"] == k
+
+
+def test_diagnostics_report_the_required_quantities():
+    sim = Simulation.from_scene("dam_break", dx=0.05)
+    sim.advance(0.05)
+    d = sim.diagnostics()
+    for key in ("time", "dt", "substeps", "kinetic_energy", "potential_energy", "density_error_max",
+                "density_error_mean", "max_speed", "wall_corrections"):
+        assert key in d and math.isfinite(d[key])
+    assert d["kinetic_energy"] > 0 and d["potential_energy"] > 0
