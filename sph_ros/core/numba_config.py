@@ -3,5 +3,14 @@
 cache=True so a second start loads compiled code from __pycache__ instead of recompiling.
 fastmath without 'nnan'/'ninf': the divergence guard must still see NaN and inf.
 """
+import os
+
+# numba's OpenMP threading layer spin-waits between parallel regions by default. When another
+# process competes for the 2 cores (the node beside a test, a viewer, a second simulation) a
+# spinning thread holds a core the other one needs: measured 0.7 ms -> 108 ms per step at 800
+# particles. Passive waiting costs nothing measurable when the machine is quiet. Must be set
+# before libgomp loads, i.e. before the first parallel call.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 JIT = dict(cache=True, fastmath=FASTMATH)

@@ -1,0 +1,112 @@
+"""sph_run: run a scene headless (no ROS) and print its diagnostics.
+
+    sph_run --scene dam_break --dx 0.02 --duration 1.0 --json out.json --rrd out.rrd
+    sph_run --scene tank --set depth=0.5 --set viscosity=1e-3 --duration 2
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+
+from ..core import SCENES, Simulation, SimulationDiverged
+from ..core.config import SOLVERS, KERNELS
+
+
+def parse_assignment(text: str):
+    """'name=value' -> (name, value) with value parsed as bool, int, float or str."""
+    name, sep, raw = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    low = raw.strip().lower()
+    if low in ("true", "false"):
+        return name.strip(), low == "true"
+    for cast in (int, float):
+        try:
+            return name.strip(), cast(raw)
+        except ValueError:
+            pass
+    return name.strip(), raw
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sph_run", description=__doc__.splitlines()[0],
+                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--scene", default="dam_break", choices=sorted(SCENES))
+    p.add_argument("--dx", type=float, default=0.02, help="particle spacing [m]")
+    p.add_argument("--solver", default="wcsph", choices=SOLVERS)
+    p.add_argument("--kernel", default=None, choices=KERNELS, help="default: SimConfig's")
+    p.add_argument("--duration", type=float, default=1.0, help="simulated seconds")
+    p.add_argument("--frame", type=float, default=1 / 60,
+                   help="simulated seconds between diagnostics/recorded frames")
+    p.add_argument("--set", dest="overrides", action="append", type=parse_assignment, default=[],
+                   metavar="NAME=VALUE", help="any SimConfig field or scene parameter")
+    p.add_argument("--json", metavar="FILE", help="write the diagnostics of every frame as JSON")
+    p.add_argument("--rrd", metavar="FILE", help="record the run to a rerun .rrd file")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    if not (math.isfinite(args.duration) and args.duration >= 0):
+        print("sph_run: --duration must be a finite number >= 0", file=sys.stderr)
+        return 2
+    kwargs = dict(dx=args.dx, solver=args.solver)
+    if args.kernel:
+        kwargs["kernel"] = args.kernel
+    kwargs.update(args.overrides)          # --set wins over the shorthand flags
+    try:
+        t0 = time.perf_counter()
+        sim = Simulation.from_scene(args.scene, **kwargs)   # compiles or loads the numba cache
+        build_s = time.perf_counter() - t0
+    except ValueError as err:
+        print(f"sph_run: {err}", file=sys.stderr)
+        return 2
+    log = None
+    if args.rrd:
+        from ..bridge.rerun_log import RerunLog   # rerun only when asked for
+        log = RerunLog(f"save:{args.rrd}", rate=1.0 / args.frame)
+
+    frames, status = [], 0
+    wall0 = time.perf_counter()
+    nframes = max(int(math.ceil(args.duration / args.frame)), 1) if args.duration > 0 else 0
+    try:
+        for k in range(nframes):
+            sim.advance(min(args.frame, args.duration - sim.time) if k == nframes - 1 else args.frame)
+            d = sim.diagnostics()
+            frames.append(d)
+            if log is not None:
+                log.log(sim, d, force=True)
+            if not args.quiet:
+                print(f"\r  t = {d['time']:7.3f} / {args.duration:g} s   {k + 1}/{nframes} frames   "
+                      f"max |v| {d['max_speed']:6.3f} m/s", end="", file=sys.stderr, flush=True)
+    except SimulationDiverged as err:
+        print(f"\nsph_run: {err}", file=sys.stderr)
+        status = 1
+    finally:
+        if not args.quiet:
+            print(file=sys.stderr)
+        if log is not None:
+            log.close()
+    wall = time.perf_counter() - wall0
+
+    last = sim.diagnostics()
+    summary = {"scene": args.scene, "n": sim.n, "build_and_jit_s": build_s, "wall_s": wall,
+               "wall_per_sim_s": wall / sim.time if sim.time > 0 else None, **last}
+    width = max(len(k) for k in summary)
+    for k, v in summary.items():
+        print(f"{k:<{width}}  {v:.6g}" if isinstance(v, float) else f"{k:<{width}}  {v}")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"summary": summary, "frames": frames, "config": vars(sim.config)}, fh,
+                      indent=1, default=str)
+    if args.rrd:
+        print(f"recording: {args.rrd}  (open it with: rerun {args.rrd})")
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
