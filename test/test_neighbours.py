@@ -50,7 +50,7 @@ def test_sparse_spray_over_a_huge_box_keeps_the_grid_small():
     pos = np.vstack([rng.uniform(0, 1, (200, 2)), [[5000.0, 5000.0]]])
     got, nl = fast_sets(pos, 0.05)
     assert got == neighbour_sets(pos, 0.05)
-    nx, ny = nl.fluid_grid.geometry[3:]
+    nx, ny = nl.geometry[3:]
     assert nx * ny <= max(4 * len(pos), 1024)
 
 
@@ -66,9 +66,9 @@ def test_ghosts_join_the_neighbour_list():
     assert key(g.pos, g.vel, g.src) == key(ipos, ivel, isrc)
     nl = NeighbourList(R)
     order = nl.sort(pos)
-    go = nl.build(pos[order], g.pos)
-    gp = g.pos[go]
-    allp = np.vstack([pos[order], gp])
+    g.build(pos[order], vel[order], W, H, 0.3, -0.2, R)
+    nl.build(pos[order], g.grid)
+    allp = g.all_pos
     for i in range(len(pos)):
         d = np.linalg.norm(allp - allp[i], axis=1)
         expect = set(np.flatnonzero(d < R)) - {i}

@@ -123,3 +123,19 @@ def test_diagnostics_report_the_required_quantities():
                 "density_error_mean", "max_speed", "wall_corrections"):
         assert key in d and math.isfinite(d[key])
     assert d["kinetic_energy"] > 0 and d["potential_energy"] > 0
+
+
+def test_point_interaction_attracts_and_repels():
+    def centre_shift(strength):
+        sim = Simulation.from_scene("tank", dx=0.05, depth=0.5, width=2.0, height=1.5)
+        sim.set_interaction(1.5, 0.25, 0.4, strength)
+        x0 = sim.positions[:, 0].mean()
+        sim.advance(0.1)
+        return sim.positions[:, 0].mean() - x0
+    assert centre_shift(50.0) > 1e-4       # liquid drawn toward x = 1.5 (right of its centre)
+    assert centre_shift(-50.0) < -1e-4
+    sim = Simulation.from_scene("tank", dx=0.05)
+    with pytest.raises(ValueError, match="radius"):
+        sim.set_interaction(1.0, 1.0, -0.1, 10.0)
+    with pytest.raises(ValueError, match="strength"):
+        sim.set_interaction(1.0, 1.0, 0.1, math.nan)

@@ -71,52 +71,55 @@ def _counting_sort(keys, ncells):
     return order, cell_start
 
 
-@njit(parallel=True, **JIT)
-def _fill_neighbours(qpos, gpos, cell_start, x0, y0, size, nx, ny, radius, same, offset,
-                     nbr, count):
-    """Append to nbr[i, count[i]:] every grid point j within `radius` of query point i, stored as
-    offset + j (self excluded when the query and grid sets are the same). On overflow count[i]
-    still grows past nbr.shape[1], so the caller can widen the list and build again."""
-    width = nbr.shape[1]
-    r2max = radius * radius
+@njit(**JIT)
+def sort_by_cell(pos, cell):
+    """Bin points into cells of size >= `cell`. Returns (order, cell_start, geometry): order[k]
+    is the old index of the k-th point in cell order, cell_start[c]:cell_start[c+1] the sorted
+    range of cell c, geometry = (x0, y0, size, nx, ny)."""
+    n = pos.shape[0]
+    keys, nx, ny, x0, y0, size = _cell_keys(pos, cell, max(4 * n, 1024))
+    order, cell_start = _counting_sort(keys, nx * ny)
+    return order, cell_start, (x0, y0, size, nx, ny)
+
+
+@njit(**JIT)
+def _scan(i, xi, yi, gpos, cell_start, geometry, r2max, same, offset, nbr, k):
+    """Append grid points within the radius of (xi, yi) to nbr[i, k:]; returns the new count."""
+    x0, y0, size, nx, ny = geometry
     inv = 1.0 / size
-    for i in prange(qpos.shape[0]):
-        xi, yi = qpos[i, 0], qpos[i, 1]
-        cx = min(max(int(math.floor((xi - x0) * inv)), 0), nx - 1)
-        cy = min(max(int(math.floor((yi - y0) * inv)), 0), ny - 1)
-        c0 = max(cx - 1, 0)
-        c1 = min(cx + 1, nx - 1)
-        k = count[i]
-        for row in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
-            # cells c0..c1 of one row are contiguous in cell order: one range per row
-            for j in range(cell_start[row * nx + c0], cell_start[row * nx + c1 + 1]):
-                dx = xi - gpos[j, 0]
-                dy = yi - gpos[j, 1]
-                if dx * dx + dy * dy < r2max and not (same and j == i):
-                    if k < width:
-                        nbr[i, k] = offset + j
-                    k += 1
+    cx = min(max(int(math.floor((xi - x0) * inv)), 0), nx - 1)
+    cy = min(max(int(math.floor((yi - y0) * inv)), 0), ny - 1)
+    c0 = max(cx - 1, 0)
+    c1 = min(cx + 1, nx - 1)
+    width = nbr.shape[1]
+    for row in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
+        # cells c0..c1 of one row are contiguous in cell order: one index range per row
+        for j in range(cell_start[row * nx + c0], cell_start[row * nx + c1 + 1]):
+            dx = xi - gpos[j, 0]
+            dy = yi - gpos[j, 1]
+            if dx * dx + dy * dy < r2max and not (same and j == i):
+                if k < width:
+                    nbr[i, k] = offset + j
+                k += 1
+    return k
+
+
+@njit(parallel=True, **JIT)
+def _fill(pos, fstart, fgeo, gpos, gstart, ggeo, radius, nbr, count):
+    """Neighbours of every fluid point among the fluid (indices j) and the ghosts (n + g). On
+    overflow count[i] exceeds nbr.shape[1], so the caller widens the list and calls again."""
+    n = pos.shape[0]
+    r2max = radius * radius
+    ghosts = gpos.shape[0] > 0
+    for i in prange(n):
+        xi, yi = pos[i, 0], pos[i, 1]
+        k = _scan(i, xi, yi, pos, fstart, fgeo, r2max, True, 0, nbr, 0)
+        if ghosts:
+            k = _scan(i, xi, yi, gpos, gstart, ggeo, r2max, False, n, nbr, k)
         count[i] = k
 
 
-class CellGrid:
-    """A counting-sorted uniform grid over one point set (cell size >= the search radius)."""
-
-    def __init__(self, radius: float):
-        self.radius = float(radius)
-
-    def sort(self, pos: np.ndarray) -> np.ndarray:
-        """Bin `pos` into cells; returns `order` that puts the points in cell order."""
-        n = pos.shape[0]
-        keys, nx, ny, x0, y0, size = _cell_keys(pos, self.radius, max(4 * n, 1024))
-        order, self.cell_start = _counting_sort(keys, nx * ny)
-        self.geometry = (x0, y0, size, nx, ny)
-        return order
-
-    def query(self, qpos, gpos_sorted, same, offset, nbr, count):
-        x0, y0, size, nx, ny = self.geometry
-        _fill_neighbours(qpos, gpos_sorted, self.cell_start, x0, y0, size, nx, ny, self.radius,
-                         same, offset, nbr, count)
+_NO_GHOSTS = (np.zeros((0, 2)), np.zeros(2, dtype=np.int64), (0.0, 0.0, 1.0, 1, 1))
 
 
 class NeighbourList:
@@ -126,34 +129,28 @@ class NeighbourList:
     def __init__(self, radius: float, width: int = 48):
         self.radius = float(radius)
         self.width = int(width)
-        self.fluid_grid = CellGrid(radius)
-        self.ghost_grid = CellGrid(radius)
         self.nbr = np.zeros((0, self.width), dtype=np.int32)
         self.count = np.zeros(0, dtype=np.int32)
 
     def sort(self, pos: np.ndarray) -> np.ndarray:
         """Cell order of the fluid particles (the caller reorders every particle array)."""
-        return self.fluid_grid.sort(pos)
+        order, self.cell_start, self.geometry = sort_by_cell(pos, self.radius)
+        return order
 
-    def build(self, pos_sorted: np.ndarray, ghost_pos: np.ndarray | None = None) -> np.ndarray:
-        """Neighbours of every fluid particle among the fluid (already in cell order) and the
-        ghosts. Returns the order applied to the ghosts (their grid sorts them too)."""
+    def build(self, pos_sorted: np.ndarray, ghosts=None) -> None:
+        """Neighbour list for the fluid, already in the order `sort` returned, and the ghosts
+        (sorted positions, cell_start, geometry) of walls.Ghosts."""
         n = pos_sorted.shape[0]
-        ghost_order = None
-        if ghost_pos is not None and ghost_pos.shape[0]:
-            ghost_order = self.ghost_grid.sort(ghost_pos)
-            ghost_pos = ghost_pos[ghost_order]
+        gpos, gstart, ggeo = ghosts if ghosts is not None and ghosts[0].shape[0] else _NO_GHOSTS
         while True:
             if self.nbr.shape != (n, self.width):
                 self.nbr = np.empty((n, self.width), dtype=np.int32)
                 self.count = np.empty(n, dtype=np.int32)
-            self.count[:] = 0
-            self.fluid_grid.query(pos_sorted, pos_sorted, True, 0, self.nbr, self.count)
-            if ghost_order is not None:
-                self.ghost_grid.query(pos_sorted, ghost_pos, False, n, self.nbr, self.count)
+            _fill(pos_sorted, self.cell_start, self.geometry, gpos, gstart, ggeo, self.radius,
+                  self.nbr, self.count)
             most = int(self.count.max()) if n else 0
             if most <= self.width:
-                return ghost_order
+                return
             self.width = int(most * 1.25) + 4  # clustered liquid: widen and rebuild once
 
     @property

@@ -14,6 +14,23 @@ def _gather_rows(src, order, out):
         out[k] = src[order[k]]
 
 
+@njit(parallel=True, **JIT)
+def _gather_state(order, pos, vel, acc, rho, p, ids):
+    """The six arrays every solver has, reordered in one parallel pass."""
+    n = order.shape[0]
+    out = (np.empty_like(pos), np.empty_like(vel), np.empty_like(acc), np.empty_like(rho),
+           np.empty_like(p), np.empty_like(ids))
+    for k in prange(n):
+        o = order[k]
+        out[0][k] = pos[o]
+        out[1][k] = vel[o]
+        out[2][k] = acc[o]
+        out[3][k] = rho[o]
+        out[4][k] = p[o]
+        out[5][k] = ids[o]
+    return out
+
+
 def gather(array: np.ndarray, order: np.ndarray) -> np.ndarray:
     """array[order] in parallel (numpy's fancy indexing is single-threaded)."""
     out = np.empty_like(array)
@@ -45,7 +62,9 @@ class Particles:
             self._names.append(name)
 
     def reorder(self, order: np.ndarray) -> None:
-        for name in self._names:
+        self.pos, self.vel, self.acc, self.rho, self.p, self.ids = _gather_state(
+            order, self.pos, self.vel, self.acc, self.rho, self.p, self.ids)
+        for name in self._names[6:]:
             setattr(self, name, gather(getattr(self, name), order))
 
     def in_id_order(self, array: np.ndarray) -> np.ndarray:

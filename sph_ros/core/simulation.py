@@ -79,6 +79,7 @@ class Simulation:
         self._lattice = lattice_sum(self._density_kernel, R / config.dx)
         self.grid = NeighbourList(R)
         self.ghosts = Ghosts()
+        self.all_rho = np.empty(0)
         self.interaction: Interaction | None = None
         self.time = 0.0
         self.steps = 0
@@ -250,10 +251,10 @@ class Simulation:
         W, H = self.walls.size
         vW, vH = self.walls.velocity
         self.ghosts.build(P.pos, P.vel, W, H, vW, vH, self.config.support)
-        self.ghosts.reorder(self.grid.build(P.pos, self.ghosts.pos))
-        self.all_pos = np.concatenate([P.pos, self.ghosts.pos])
-        self.all_vel = np.concatenate([P.vel, self.ghosts.vel])
-        self.all_rho = np.empty(self.all_pos.shape[0])
+        self.grid.build(P.pos, self.ghosts.grid)
+        self.all_pos, self.all_vel = self.ghosts.all_pos, self.ghosts.all_vel
+        if self.all_rho.shape[0] != self.all_pos.shape[0]:
+            self.all_rho = np.empty(self.all_pos.shape[0])
 
     def compute_density(self) -> None:
         """rho of every particle by the SPH sum (images included); images get their source's."""

@@ -25,6 +25,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .neighbours import sort_by_cell
 from .numba_config import JIT
 
 # Reflection codes: bit 0 left, 1 right, 2 bottom, 3 top (a corner image sets two bits).
@@ -46,18 +47,7 @@ def _image_count(xs, ys):
 
 
 @njit(**JIT)
-def mirror_count(pos, W, H, R, first):
-    """first[i] = index of particle i's first ghost; returns the total number of ghosts."""
-    total = 0
-    for i in range(pos.shape[0]):
-        first[i] = total
-        xs, ys = _wall_sides(pos[i, 0], pos[i, 1], W, H, R)
-        total += _image_count(xs, ys)
-    return total
-
-
-@njit(**JIT)
-def _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel, gsrc, gcode):
+def _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel, gsrc):
     x, y = pos[i, 0], pos[i, 1]
     vx, vy = vel[i, 0], vel[i, 1]
     if c & LEFT:
@@ -73,20 +63,40 @@ def _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel, gsrc, gcode):
     gvel[g, 0] = vx
     gvel[g, 1] = vy
     gsrc[g] = i
-    gcode[g] = c
 
 
-@njit(parallel=True, **JIT)
-def mirror_fill(pos, vel, W, H, vW, vH, R, first, gpos, gvel, gsrc, gcode):
-    """Positions, velocities (reflected about the wall's velocity), source and code of every
-    ghost: one image per near wall, plus the corner image across both."""
-    for i in prange(pos.shape[0]):
+@njit(**JIT)
+def make_ghosts(pos, vel, W, H, vW, vH, R):
+    """Mirror images of the particles within R of a wall: one per near wall plus the corner
+    image across both; velocities reflected about the wall's velocity. Returns the combined
+    fluid + ghost positions and velocities (ghosts after the fluid, in their own cell order),
+    each ghost's source particle, and the ghosts' cell_start and grid geometry."""
+    n = pos.shape[0]
+    total = 0
+    for i in range(n):
         xs, ys = _wall_sides(pos[i, 0], pos[i, 1], W, H, R)
-        g = first[i]
+        total += _image_count(xs, ys)
+    gpos = np.empty((total, 2))
+    gvel = np.empty((total, 2))
+    gsrc = np.empty(total, dtype=np.int64)
+    g = 0
+    for i in range(n):
+        xs, ys = _wall_sides(pos[i, 0], pos[i, 1], W, H, R)
         for c in (xs, ys, xs | ys if (xs and ys) else 0):
             if c:
-                _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel, gsrc, gcode)
+                _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel, gsrc)
                 g += 1
+    order, cell_start, geometry = sort_by_cell(gpos, R)
+    all_pos = np.empty((n + total, 2))
+    all_vel = np.empty((n + total, 2))
+    all_pos[:n] = pos
+    all_vel[:n] = vel
+    src = np.empty(total, dtype=np.int64)
+    for k in range(total):
+        all_pos[n + k] = gpos[order[k]]
+        all_vel[n + k] = gvel[order[k]]
+        src[k] = gsrc[order[k]]
+    return all_pos, all_vel, src, cell_start, geometry
 
 
 @njit(parallel=True, **JIT)
@@ -109,30 +119,23 @@ class Ghosts:
     """Mirror particles of the current step (rebuilt after every drift)."""
 
     def __init__(self):
-        self.first = np.zeros(0, dtype=np.int64)
-        self.pos = np.zeros((0, 2))
-        self.vel = np.zeros((0, 2))
         self.src = np.zeros(0, dtype=np.int64)
-        self.code = np.zeros(0, dtype=np.int64)
 
     @property
     def n(self) -> int:
         return self.src.shape[0]
 
     def build(self, pos, vel, W, H, vW, vH, R) -> None:
-        if self.first.shape[0] != pos.shape[0]:
-            self.first = np.empty(pos.shape[0], dtype=np.int64)
-        total = mirror_count(pos, W, H, R, self.first)
-        self.pos = np.empty((total, 2))
-        self.vel = np.empty((total, 2))
-        self.src = np.empty(total, dtype=np.int64)
-        self.code = np.empty(total, dtype=np.int64)
-        mirror_fill(pos, vel, W, H, vW, vH, R, self.first, self.pos, self.vel, self.src, self.code)
+        (self.all_pos, self.all_vel, self.src, self.cell_start,
+         self.geometry) = make_ghosts(pos, vel, W, H, vW, vH, R)
+        nf = pos.shape[0]
+        self.pos = self.all_pos[nf:]
+        self.vel = self.all_vel[nf:]
 
-    def reorder(self, order) -> None:
-        if order is not None:
-            self.pos, self.vel, self.src, self.code = (a[order] for a in (self.pos, self.vel,
-                                                                          self.src, self.code))
+    @property
+    def grid(self):
+        """(sorted positions, cell_start, geometry) for NeighbourList.build."""
+        return self.pos, self.cell_start, self.geometry
 
 
 class Container:
