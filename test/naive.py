@@ -37,16 +37,24 @@ def density(pos, images, mass, kid, R, lattice):
     return mass * kernel_w_array(kid, r, R).sum(axis=1) / lattice
 
 
-def pressure_acceleration(pos, rho, p, images, img_rho, img_p, mass, kid, R):
-    """a_i = -sum_j m (p_i/rho_i^2 + p_j/rho_j^2) dW/dr r_ij/|r_ij| over fluid and images."""
+def pressure_acceleration(pos, rho, p, images, img_rho, img_p, mass, kid, R,
+                          vel=None, img_vel=None, h=1.0, alpha=0.0, c0=0.0):
+    """a_i = -sum_j m (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) dW/dr r_ij/|r_ij| over fluid and
+    images, Pi_ij = -alpha c0 h (v_ij.r_ij)/(r^2 + 0.01 h^2) / rho_avg for approaching pairs."""
     allp = np.vstack([pos, images])
     allrho = np.concatenate([rho, img_rho])
     allpr = np.concatenate([p, img_p])
+    allv = None if vel is None else np.vstack([vel, img_vel])
     acc = np.zeros_like(pos)
     for i in range(len(pos)):
         d = pos[i] - allp
         r = np.linalg.norm(d, axis=1)
         m = r > 0
-        coef = -mass * (p[i] / rho[i] ** 2 + allpr[m] / allrho[m] ** 2) * kernel_dw_array(kid, r[m], R) / r[m]
+        term = p[i] / rho[i] ** 2 + allpr[m] / allrho[m] ** 2
+        if alpha > 0:
+            vr = np.einsum("ij,ij->i", vel[i] - allv[m], d[m])
+            pi = -alpha * c0 * h * vr / (r[m] ** 2 + 0.01 * h * h) / (0.5 * (rho[i] + allrho[m]))
+            term = term + np.where(vr < 0, pi, 0.0)
+        coef = -mass * term * kernel_dw_array(kid, r[m], R) / r[m]
         acc[i] = (coef[:, None] * d[m]).sum(axis=0)
     return acc

@@ -1,6 +1,10 @@
 """Symmetric pressure accelerations (pair force f_ij = -f_ji to round-off).
 
-    a_i = -sum_j m (p_i/rho_i^2 + p_j/rho_j^2) grad W_ij
+    a_i = -sum_j m (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad W_ij
+
+with Monaghan's (1992) artificial viscosity Pi_ij in the same pair term (zero unless alpha > 0
+and the pair approaches; see viscosity.py). The alpha test is loop-invariant, so the compiler
+unswitches the loop and a scene without artificial viscosity pays nothing for it.
 
 This is the negative gradient of the internal energy sum_i m e(rho_i) (de/drho = p/rho^2) when
 grad W is the gradient of the density kernel, and its pair term is symmetric in i and j, so
@@ -15,11 +19,13 @@ from numba import njit, prange
 
 from .kernels import kernel_dw
 from .numba_config import JIT
+from .viscosity import monaghan_pi
 
 
 @njit(parallel=True, **JIT)
-def pressure_acceleration(pos, rho, p, n, nbr, count, mass, kid, R, acc):
-    """acc[:n] += pressure acceleration (adds; the caller zeroes or pre-fills acc)."""
+def pressure_acceleration(pos, vel, rho, p, n, nbr, count, mass, kid, R, h, alpha, c0, acc):
+    """acc[:n] += pressure (+ artificial viscosity) acceleration; the caller pre-fills acc."""
+    eps = 0.01 * h * h
     for i in prange(n):
         xi, yi = pos[i, 0], pos[i, 1]
         pi_ = p[i] / (rho[i] * rho[i])
@@ -31,7 +37,12 @@ def pressure_acceleration(pos, rho, p, n, nbr, count, mass, kid, R, acc):
             dy = yi - pos[j, 1]
             r = math.sqrt(dx * dx + dy * dy)
             if r > 0.0:
-                c = -mass * (pi_ + p[j] / (rho[j] * rho[j])) * kernel_dw(kid, r, R) / r
+                term = pi_ + p[j] / (rho[j] * rho[j])
+                if alpha > 0.0:
+                    vr = (vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy
+                    if vr < 0.0:
+                        term += monaghan_pi(vr, r * r, rho[i], rho[j], h, eps, alpha, c0)
+                c = -mass * term * kernel_dw(kid, r, R) / r
                 ax += c * dx
                 ay += c * dy
         acc[i, 0] += ax

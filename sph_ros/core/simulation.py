@@ -277,21 +277,26 @@ class Simulation:
             copy_to_ghosts(values, P.n, self.ghosts.src, out)
         return out
 
-    def pressure_acceleration(self, p_all: np.ndarray, acc: np.ndarray) -> None:
-        """acc += -sum_j m (p_i/rho_i^2 + p_j/rho_j^2) grad W_ij over fluid and wall images."""
+    def pressure_acceleration(self, p_all: np.ndarray, acc: np.ndarray,
+                              artificial_viscosity: bool = False) -> None:
+        """acc += -sum_j m (p_i/rho_i^2 + p_j/rho_j^2 [+ Pi_ij]) grad W_ij over fluid and wall
+        images; with artificial_viscosity the Monaghan term rides in the same pair loop."""
         P, cfg = self.particles, self.config
-        pressure_acceleration(self.all_pos, self.all_rho, p_all, P.n, self.grid.nbr,
-                              self.grid.count, cfg.mass, self._gradient_kernel, cfg.support, acc)
+        alpha = cfg.artificial_viscosity if artificial_viscosity else 0.0
+        pressure_acceleration(self.all_pos, self.all_vel, self.all_rho, p_all, P.n, self.grid.nbr,
+                              self.grid.count, cfg.mass, self._gradient_kernel, cfg.support, cfg.h,
+                              alpha, cfg.c0, acc)
 
-    def non_pressure_acceleration(self, acc: np.ndarray) -> None:
+    def non_pressure_acceleration(self, acc: np.ndarray, artificial_viscosity: bool = True) -> None:
         """acc = gravity + each enabled non-pressure term, in a fixed order. Terms that are off are
-        not called, so a scene pays nothing for them."""
+        not called, so a scene pays nothing for them. A solver that fuses the artificial viscosity
+        into its pressure pass passes artificial_viscosity=False."""
         P, cfg = self.particles, self.config
         nbr, cnt = self.grid.nbr, self.grid.count
         set_gravity(acc, cfg.gravity)
         args = (self.all_pos, self.all_vel, self.all_rho, P.n, nbr, cnt, cfg.mass,
                 self._gradient_kernel, cfg.support, cfg.h)
-        if cfg.artificial_viscosity > 0.0:
+        if artificial_viscosity and cfg.artificial_viscosity > 0.0:
             artificial_viscosity(*args, cfg.artificial_viscosity, cfg.c0, acc)
         if cfg.viscosity > 0.0:
             laminar_viscosity(*args, cfg.viscosity, acc)
@@ -313,8 +318,9 @@ class Simulation:
         near_density_pass(self.all_pos, n, self.grid.nbr, self.grid.count, cfg.mass, NEAR_KERNEL,
                           cfg.support, rho_near)
         near_pressure(rho_near, rest, cfg.near_pressure * cfg.c0 ** 2, p_near)
-        pressure_acceleration(self.all_pos, self.all_rho, self.with_ghosts(p_near), n,
-                              self.grid.nbr, self.grid.count, cfg.mass, NEAR_KERNEL, cfg.support, acc)
+        pressure_acceleration(self.all_pos, self.all_vel, self.all_rho, self.with_ghosts(p_near), n,
+                              self.grid.nbr, self.grid.count, cfg.mass, NEAR_KERNEL, cfg.support,
+                              cfg.h, 0.0, cfg.c0, acc)
 
     def drift(self, dt: float) -> None:
         """Move the walls, then x += dt v with the wall clamp; checks positions are finite."""

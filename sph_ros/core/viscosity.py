@@ -1,7 +1,8 @@
 """Viscosity passes, each a symmetric pair force called only when its coefficient is non-zero.
 Arrays are the combined fluid + wall-image arrays; wall images carry the wall's velocity.
 
-- Monaghan (1992) artificial viscosity: for approaching pairs (v_ij . r_ij < 0)
+- Monaghan (1992) artificial viscosity (WCSPH adds Pi_ij inside its pressure pass instead of
+  calling this separate pass): for approaching pairs (v_ij . r_ij < 0)
       mu_ij = h v_ij.r_ij / (r^2 + 0.01 h^2),  Pi_ij = -alpha c0 mu_ij / rho_avg,
       a_i  -= sum_j m Pi_ij grad W_ij
 - laminar viscosity for a physical kinematic viscosity nu, in the Monaghan (2005) form of the
@@ -16,6 +17,13 @@ from numba import njit, prange
 
 from .kernels import kernel_dw
 from .numba_config import JIT
+
+
+@njit(**JIT)
+def monaghan_pi(vr, r2, rho_i, rho_j, h, eps, alpha, c0):
+    """Pi_ij for an approaching pair (vr = v_ij . r_ij < 0); symmetric in i and j."""
+    mu = h * vr / (r2 + eps)
+    return -alpha * c0 * mu / (0.5 * (rho_i + rho_j))
 
 
 @njit(parallel=True, **JIT)
@@ -33,9 +41,7 @@ def artificial_viscosity(pos, vel, rho, n, nbr, count, mass, kid, R, h, alpha, c
             if vr < 0.0:
                 r2 = dx * dx + dy * dy
                 r = math.sqrt(r2)
-                mu = h * vr / (r2 + eps)
-                visc = -alpha * c0 * mu / (0.5 * (rho[i] + rho[j]))
-                c = -mass * visc * kernel_dw(kid, r, R) / r
+                c = -mass * monaghan_pi(vr, r2, rho[i], rho[j], h, eps, alpha, c0) * kernel_dw(kid, r, R) / r
                 ax += c * dx
                 ay += c * dy
         acc[i, 0] += ax
