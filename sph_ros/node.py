@@ -14,13 +14,7 @@ from __future__ import annotations
 
 import copy
 import functools
-import os
 import time
-
-# numba's OpenMP workers spin while they wait; beside the executor, DDS and rerun threads on a
-# small machine that costs 100x (seconds per frame). Passive waiting must be chosen before the
-# first parallel kernel starts the OpenMP runtime. (Belongs with the core's numba options.)
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import rclpy
 from geometry_msgs.msg import PolygonStamped, Vector3
@@ -61,6 +55,8 @@ def _tolerates_shutdown(callback):
 
 
 class SphSim(Node):
+    recorder: RerunLog | None = None   # until the constructor opens one (it may fail first)
+
     def __init__(self, node_name: str = "sph_sim", **node_kwargs):
         super().__init__(node_name, **node_kwargs)
         for spec in SPECS.values():
@@ -71,7 +67,7 @@ class SphSim(Node):
 
         self.sim = self._build_simulation()
         self.pacer = FramePacer(self._param("frame_rate"), self._param("real_time_factor"))
-        self._warm_up()
+        self._warm_up(self.sim)
         self.recorder = RerunLog(self._param("rerun"), self._param("rerun_rate"))
         self.frame_id = self._param("frame_id")
         self.paused = False
@@ -127,12 +123,12 @@ class SphSim(Node):
                 kwargs[key] = value
         return Simulation.from_scene(scene, **kwargs)
 
-    def _warm_up(self) -> None:
+    def _warm_up(self, sim: Simulation) -> None:
         """Compile the numba kernels on a throw-away copy, before the timer starts, so the first
         frames are not late and the real run still starts at t = 0."""
         t0 = time.perf_counter()
         try:
-            copy.deepcopy(self.sim).advance(self.pacer.sim_step)
+            copy.deepcopy(sim).advance(self.pacer.sim_step)
         except SimulationDiverged as e:
             self.get_logger().warning(f"warm-up frame diverged ({e}); continuing")
         if not self.context.ok():   # SIGTERM while compiling: stop before opening anything
@@ -204,7 +200,7 @@ class SphSim(Node):
                 self.counts["clouds"] += 1
             except NonFiniteCloud as e:
                 self.get_logger().error(str(e), throttle_duration_sec=WARN_THROTTLE)
-        if self.recorder.enabled:
+        if self.recorder.due(self.sim.time):
             values = self.sim.diagnostics()
             values["real_time_factor"] = self._achieved_factor
             self.recorder.log(self.sim, values)
@@ -238,6 +234,7 @@ class SphSim(Node):
             response.success, response.message = False, f"reset refused, nothing changed: {e}"
             return response
         self.recorder.note(f"reset: {sim.scene}, {sim.n} particles, dx = {sim.dx:g} m")
+        self._warm_up(sim)   # a new solver or kernel compiles here, not in a late frame
         self._replace_simulation(sim)
         self._publish_frame()
         response.success = True
@@ -321,7 +318,8 @@ class SphSim(Node):
 
     # ---- shutdown ---------------------------------------------------------------------------
     def destroy_node(self) -> None:
-        self.recorder.close()   # finalise the recording even when ROS is already shut down
+        if self.recorder is not None:   # finalise the recording, even after ROS shut down
+            self.recorder.close()
         super().destroy_node()
 
 

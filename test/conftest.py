@@ -12,7 +12,6 @@ import pytest  # noqa: E402
 
 # rcl reads these when a context is initialised: set them before any test creates one
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 os.environ.setdefault("RERUN_ANALYTICS", "0")   # quiet `rerun rrd verify`
 _domain_offsets = itertools.count()
 

@@ -125,7 +125,7 @@ def test_size_message_ignores_z():
 def test_too_small_size_is_refused_not_clamped():
     sim = Simulation.from_scene("tank", dx=0.1)
     before = sim.container_target
-    with pytest.raises(ValueError, match="refused"):
+    with pytest.raises(ValueError, match="too small"):
         apply_size(sim, 0.5, 0.5)
     assert sim.container_target == before
     assert apply_size(sim, 1.6, 1.5).clamped is None
@@ -263,3 +263,8 @@ def test_rerun_off_logs_nothing(sim):
     log = RerunLog("off", rate=10.0)
     assert not log.enabled and not log.log(sim, {})
     log.close()
+
+
+def test_a_malformed_rerun_sink_is_refused_before_anything_starts():
+    assert "expected off" in SPECS["rerun"].check("file:/x.rrd")
+    assert SPECS["rerun"].check("save:/tmp/x.rrd") is None

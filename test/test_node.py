@@ -340,3 +340,21 @@ def test_late_frames_are_counted_and_reported_and_time_stays_honest(ros):
         assert key in values
     assert values["n"] == "200"
     assert status.level == status.WARN and "behind real time" in status.message
+
+
+def test_a_diverged_simulation_is_rebuilt_and_never_published(ros):
+    node = ros.sim_node()
+    clouds, diagnostics = [], []
+    helper = ros.helper()
+    helper.create_subscription(PointCloud2, "particles", clouds.append, qos.CLOUD)
+    helper.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, 10)
+    assert ros.spin_until(lambda: clouds)
+    # poison the live state the way a blow-up would (there is no public way to break physics)
+    node.sim.particles.vel[7] = np.nan
+    assert ros.spin_until(lambda: node.counts["divergences"] == 1)
+    n_clouds = len(clouds)
+    assert ros.spin_until(lambda: len(clouds) > n_clouds + 3)
+    assert all(np.isfinite(read_cloud(m).view(np.float32)).all() for m in clouds)
+    assert np.isfinite(node.sim.positions).all() and not node.paused
+    assert ros.spin_until(lambda: any(d.status[0].level == d.status[0].ERROR for d in diagnostics),
+                          timeout=5.0)

@@ -37,7 +37,8 @@ def apply_size(sim, width: float, height: float):
         result = sim.resize(width, height)
         if result.clamped:
             sim.resize(*previous)   # was accepted before, so it is taken back unchanged
-            raise ValueError(f"container {width:g} x {height:g} m refused: {result.clamped}")
+            raise ValueError(f"container {width:g} x {height:g} m is too small (the simulation "
+                             f"would clamp it: {result.clamped})")
     return result
 
 

@@ -13,12 +13,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType)
 
+from sph_ros.bridge.rerun_log import parse_sink
 from sph_ros.core import SCENES, SimConfig
-from sph_ros.core.config import check_field, describe_range
+from sph_ros.core.config import check_field, describe_range, field_spec
 from sph_ros.core.simulation import REBUILD_FIELDS
 
 NODE_DX = 0.05   # coarser than the core's default so 60 Hz stays within reach of a laptop
@@ -41,10 +43,11 @@ class ParamSpec:
     choices: tuple | None = None
     sim_field: bool = False        # a SimConfig field (validated by the core's check_field)
     allowed: str = ""              # how to describe the allowed values, where no range says it
+    parse: Callable | None = None  # raises ValueError for a malformed text value
 
     def describe_range(self) -> str:
         if self.sim_field:
-            return describe_range(_field(self.name))
+            return describe_range(field_spec(self.name))
         if self.choices:
             return "one of " + ", ".join(repr(c) for c in self.choices)
         if self.range is None:
@@ -58,10 +61,15 @@ class ParamSpec:
         rclpy from the descriptor; this adds open bounds, choices and the core's own rules."""
         if self.sim_field:
             try:
-                check_field(_field(self.name), value)
+                check_field(field_spec(self.name), value)
             except ValueError as e:
                 return str(e)
             return None
+        if self.parse is not None:
+            try:
+                self.parse(value)
+            except ValueError as e:
+                return str(e)
         if self.choices is not None:
             return None if value in self.choices else \
                 f"{self.name} = {value!r} is not allowed: must be {self.describe_range()}"
@@ -87,10 +95,6 @@ class ParamSpec:
         return d
 
 
-def _field(name: str) -> dataclasses.Field:
-    return next(f for f in dataclasses.fields(SimConfig) if f.name == name)
-
-
 def _ros_type(value) -> int:
     if isinstance(value, bool):
         return ParameterType.PARAMETER_BOOL
@@ -106,8 +110,9 @@ def _from_sim_field(f: dataclasses.Field) -> ParamSpec:
     default = NODE_DX if f.name == "dx" else f.default
     if "range" in md and not md.get("integer"):
         default = float(default)    # ROS parameters are typed: a double must start as a float
-    return ParamSpec(f.name, default, md["doc"], "reset" if f.name in REBUILD_FIELDS else "live",
-                     range=md.get("range"), unit=md.get("unit", ""), lo_open=md.get("lo_open", False),
+    when = "reset" if f.name in REBUILD_FIELDS else "live"
+    return ParamSpec(f.name, default, md["doc"], when, range=md.get("range"),
+                     unit=md.get("unit", ""), lo_open=md.get("lo_open", False),
                      integer=md.get("integer", False), choices=md.get("choices"), sim_field=True)
 
 
@@ -124,13 +129,14 @@ NODE_PARAMS = (
               range=(0.0, 100.0), lo_open=True),
     ParamSpec("frame_id", "map", "frame of the published cloud and container", "live"),
     ParamSpec("rerun", "off", "where the rerun recording goes", "startup",
-              allowed="off, save:PATH (.rrd file), spawn (a viewer) or connect:URL"),
+              allowed="off, save:PATH (.rrd file), spawn (a viewer) or connect:URL",
+              parse=parse_sink),
     ParamSpec("rerun_rate", 30.0, "rerun logs per simulated second", "live",
               range=(0.0, 1000.0), unit="Hz", lo_open=True),
 )
 
-SPECS = {s.name: s for s in NODE_PARAMS + tuple(_from_sim_field(f)
-                                                 for f in dataclasses.fields(SimConfig))}
+SPECS = {s.name: s for s in
+         NODE_PARAMS + tuple(_from_sim_field(f) for f in dataclasses.fields(SimConfig))}
 SIM_FIELDS = tuple(s.name for s in SPECS.values() if s.sim_field)
 
 

@@ -95,13 +95,15 @@ class RerunLog:
         self._offset += sim_time
         self._next = self._offset
 
+    def due(self, sim_time: float) -> bool:
+        """Whether `rate` asks for a log at this simulated time."""
+        return self.rec is not None and self._offset + sim_time + 1e-9 >= self._next
+
     def log(self, sim, values: dict, force: bool = False) -> bool:
-        """Log the state when `rate` says it is due (or `force`); returns whether it logged."""
-        if self.rec is None:
+        """Log the state when it is due (or `force`); returns whether it logged."""
+        if self.rec is None or not (force or self.due(sim.time)):
             return False
         t = self._offset + sim.time
-        if t + 1e-9 < self._next and not force:
-            return False
         self._next = t + 1.0 / self.rate
         rec = self.rec
         rec.set_time("sim_time", duration=t)

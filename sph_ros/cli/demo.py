@@ -133,7 +133,9 @@ def main(args=None) -> int:
                     executor.add_node(sim_node)
                     executor.add_node(script)
                     print(f"running {opts.duration:g} simulated seconds, recording to "
-                          f"{opts.output}", flush=True)
+                          f"{opts.output} (a slow machine runs behind real time and the node "
+                          "says so; the recording's timeline is simulated time either way)",
+                          flush=True)
                     wall = run(sim_node, executor, opts.duration)
             # leaving the `with` destroyed the node, which finalised the recording
             print(summary(sim_node, script, wall, opts.output))

@@ -64,6 +64,25 @@ def kernel_dw(kid, r, R):
     return -140.0 / (math.pi * R ** 3) * q * d * d * d
 
 
+@njit(**JIT)
+def kernel_dw_r(kid, r, R):
+    """(dW/dr) / r, so a pass forms grad W_ij = kernel_dw_r * r_ij. Poly6 and Wendland C2 need no
+    division by r (their derivative has a factor r); the spiky family divides (r > 0)."""
+    if r >= R:
+        return 0.0
+    if kid == POLY6:
+        d = R * R - r * r
+        return -24.0 / (math.pi * R ** 8) * d * d
+    if kid == SPIKY:
+        d = R - r
+        return -30.0 / (math.pi * R ** 5) * d * d / r
+    if kid == SPIKY4:
+        d = R - r
+        return -60.0 / (math.pi * R ** 6) * d * d * d / r
+    d = 1.0 - r / R
+    return -140.0 / (math.pi * R ** 4) * d * d * d
+
+
 @njit(parallel=True, **JIT)
 def _w_1d(kid, r, R, derivative):
     out = np.empty_like(r)

@@ -17,7 +17,9 @@ import math
 
 from numba import njit, prange
 
-from .kernels import kernel_dw
+import numpy as np
+
+from .kernels import kernel_dw_r
 from .numba_config import JIT
 from .viscosity import monaghan_pi
 
@@ -26,23 +28,26 @@ from .viscosity import monaghan_pi
 def pressure_acceleration(pos, vel, rho, p, n, nbr, count, mass, kid, R, h, alpha, c0, acc):
     """acc[:n] += pressure (+ artificial viscosity) acceleration; the caller pre-fills acc."""
     eps = 0.01 * h * h
+    pr = np.empty(p.shape[0])      # p/rho^2 once per particle, not once per pair
+    for j in prange(p.shape[0]):
+        pr[j] = p[j] / (rho[j] * rho[j])
     for i in prange(n):
         xi, yi = pos[i, 0], pos[i, 1]
-        pi_ = p[i] / (rho[i] * rho[i])
         ax = 0.0
         ay = 0.0
         for k in range(count[i]):
             j = nbr[i, k]
             dx = xi - pos[j, 0]
             dy = yi - pos[j, 1]
-            r = math.sqrt(dx * dx + dy * dy)
+            r2 = dx * dx + dy * dy
+            r = math.sqrt(r2)
             if r > 0.0:
-                term = pi_ + p[j] / (rho[j] * rho[j])
+                term = pr[i] + pr[j]
                 if alpha > 0.0:
                     vr = (vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy
-                    if vr < 0.0:
-                        term += monaghan_pi(vr, r * r, rho[i], rho[j], h, eps, alpha, c0)
-                c = -mass * term * kernel_dw(kid, r, R) / r
+                    # min(vr, 0): approaching pairs only, without a branch per pair
+                    term += monaghan_pi(min(vr, 0.0), r2, rho[i], rho[j], h, eps, alpha, c0)
+                c = -mass * term * kernel_dw_r(kid, r, R)
                 ax += c * dx
                 ay += c * dy
         acc[i, 0] += ax

@@ -1,0 +1,17 @@
+# Parameters of the sph_sim node (ros2 run sph_ros sph_node --ros-args --params-file params.yaml).
+# Doubles must be written with a decimal point: ROS parameters are typed.
+sph_sim:
+  ros__parameters:
+    scene: dam_break            # dam_break | tank | drop | double_dam_break   (applies on ~/reset)
+    dx: 0.05                    # particle spacing [m]                          (applies on ~/reset)
+    solver: wcsph               # wcsph | dfsph                                 (applies on ~/reset)
+    container_width: 0.0        # initial container [m]; 0 = the scene's own   (applies on ~/reset)
+    container_height: 0.0
+    frame_rate: 60.0            # timer rate [Hz]
+    real_time_factor: 1.0       # simulated seconds per wall-clock second
+    gravity: 9.81               # [m/s^2], along -z in the published frame
+    viscosity: 0.0              # kinematic viscosity [m^2/s]
+    wall_speed: 2.0             # how fast the walls travel to a new size [m/s]
+    frame_id: map
+    rerun: "off"                # off | save:PATH | spawn | connect:URL          (startup only)
+    rerun_rate: 30.0            # rerun logs per simulated second
