@@ -48,29 +48,29 @@ def near_density_pass(pos, n, nbr, count, mass, kid, R, rho_near):
         rho_near[i] = mass * s
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def pressure_linear(rho, rho0, c0, clamp, p):
     """p = c0^2 (rho - rho0)."""
     k = c0 * c0
-    for i in prange(rho.shape[0]):
+    for i in range(rho.shape[0]):
         v = k * (rho[i] - rho0)
         p[i] = max(v, 0.0) if clamp else v
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def pressure_tait(rho, rho0, c0, clamp, p):
     """p = B ((rho/rho0)^7 - 1), B = rho0 c0^2 / 7 (Monaghan 1994; Becker & Teschner 2007)."""
     B = rho0 * c0 * c0 / 7.0
-    for i in prange(rho.shape[0]):
+    for i in range(rho.shape[0]):
         v = B * ((rho[i] / rho0) ** 7 - 1.0)
         p[i] = max(v, 0.0) if clamp else v
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def near_pressure(rho_near, rest, k_near, p_near):
     """Near-pressure from the near-density excess over its lattice rest value, so a liquid at rest
     feels none and only clustering (particles closer than the rest spacing) is pushed apart."""
-    for i in prange(rho_near.shape[0]):
+    for i in range(rho_near.shape[0]):
         p_near[i] = k_near * max(rho_near[i] - rest, 0.0)
 
 

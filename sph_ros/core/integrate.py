@@ -8,17 +8,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .numba_config import JIT
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def kick(vel, acc, dt):
     """v += dt a. Returns (max |v|^2, sum |v|^2)."""
     vmax2 = 0.0
     vsum2 = 0.0
-    for i in prange(vel.shape[0]):
+    for i in range(vel.shape[0]):
         vel[i, 0] += dt * acc[i, 0]
         vel[i, 1] += dt * acc[i, 1]
         v2 = vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1]
@@ -27,14 +27,14 @@ def kick(vel, acc, dt):
     return vmax2, vsum2
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def drift_and_clamp(pos, vel, dt, W, H, vW, vH):
     """x += dt v, then keep every particle in [0,W]x[0,H]: a particle found outside is put on the
     wall and loses the velocity component that carries it further out (relative to the wall's
     own velocity). Returns (number corrected, sum of coordinates for the finiteness check)."""
     corrected = 0
     total = 0.0
-    for i in prange(pos.shape[0]):
+    for i in range(pos.shape[0]):
         x = pos[i, 0] + dt * vel[i, 0]
         y = pos[i, 1] + dt * vel[i, 1]
         hit = 0
@@ -61,18 +61,18 @@ def drift_and_clamp(pos, vel, dt, W, H, vW, vH):
     return corrected, total
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def set_gravity(acc, g):
-    for i in prange(acc.shape[0]):
+    for i in range(acc.shape[0]):
         acc[i, 0] = 0.0
         acc[i, 1] = -g
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def point_interaction(pos, cx, cy, radius, strength, acc):
     """Attract (strength > 0) or repel (< 0) within `radius` of (cx, cy), like a mouse drag:
     a = strength (1 - r/radius) toward the point [m/s^2]."""
-    for i in prange(pos.shape[0]):
+    for i in range(pos.shape[0]):
         dx = cx - pos[i, 0]
         dy = cy - pos[i, 1]
         r = math.sqrt(dx * dx + dy * dy)
@@ -82,10 +82,10 @@ def point_interaction(pos, cx, cy, radius, strength, acc):
             acc[i, 1] += f * dy
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def max_norm2(a):
     m = 0.0
-    for i in prange(a.shape[0]):
+    for i in range(a.shape[0]):
         m = max(m, a[i, 0] * a[i, 0] + a[i, 1] * a[i, 1])
     return m
 

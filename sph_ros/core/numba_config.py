@@ -12,5 +12,8 @@ import os
 # before libgomp loads, i.e. before the first parallel call.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
+# Only the neighbour loops run in parallel. A parallel region costs ~8 us to start on this
+# machine (measured), more than a whole O(N) loop such as a kick takes for 1 000 particles,
+# so the memory-bound per-particle loops stay serial.
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 JIT = dict(cache=True, fastmath=FASTMATH)

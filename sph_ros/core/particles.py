@@ -3,24 +3,24 @@ row back to the particle's original index so callers see stable particle numberi
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .numba_config import JIT
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def _gather_rows(src, order, out):
-    for k in prange(order.shape[0]):
+    for k in range(order.shape[0]):
         out[k] = src[order[k]]
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def _gather_state(order, pos, vel, acc, rho, p, ids):
     """The six arrays every solver has, reordered in one parallel pass."""
     n = order.shape[0]
     out = (np.empty_like(pos), np.empty_like(vel), np.empty_like(acc), np.empty_like(rho),
            np.empty_like(p), np.empty_like(ids))
-    for k in prange(n):
+    for k in range(n):
         o = order[k]
         out[0][k] = pos[o]
         out[1][k] = vel[o]

@@ -29,7 +29,7 @@ def pressure_acceleration(pos, vel, rho, p, n, nbr, count, mass, kid, R, h, alph
     """acc[:n] += pressure (+ artificial viscosity) acceleration; the caller pre-fills acc."""
     eps = 0.01 * h * h
     pr = np.empty(p.shape[0])      # p/rho^2 once per particle, not once per pair
-    for j in prange(p.shape[0]):
+    for j in range(p.shape[0]):
         pr[j] = p[j] / (rho[j] * rho[j])
     for i in prange(n):
         xi, yi = pos[i, 0], pos[i, 1]

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .neighbours import sort_by_cell
 from .numba_config import JIT
@@ -99,17 +99,17 @@ def make_ghosts(pos, vel, W, H, vW, vH, R):
     return all_pos, all_vel, src, cell_start, geometry
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def copy_to_ghosts(values, n, gsrc, out):
     """out[n + g] = values[source of ghost g] (densities: an image is as dense as its source)."""
-    for g in prange(gsrc.shape[0]):
+    for g in range(gsrc.shape[0]):
         out[n + g] = values[gsrc[g]]
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def pressure_to_ghosts(p, pos, n, gsrc, gpos, rho0, g_acc, clamp, out):
     """out[n + g] = p of the source + rho0 g (y_source - y_ghost): hydrostatic continuation."""
-    for k in prange(gsrc.shape[0]):
+    for k in range(gsrc.shape[0]):
         i = gsrc[k]
         v = p[i] + rho0 * g_acc * (pos[i, 1] - gpos[k, 1])
         out[n + k] = max(v, 0.0) if clamp else v
