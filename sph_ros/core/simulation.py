@@ -287,20 +287,21 @@ class Simulation:
                               self.grid.count, cfg.mass, self._gradient_kernel, cfg.support, cfg.h,
                               alpha, cfg.c0, acc)
 
-    def non_pressure_acceleration(self, acc: np.ndarray, artificial_viscosity: bool = True) -> None:
+    def non_pressure_acceleration(self, acc: np.ndarray, with_artificial_viscosity: bool = True,
+                                  with_near_pressure: bool = True) -> None:
         """acc = gravity + each enabled non-pressure term, in a fixed order. Terms that are off are
         not called, so a scene pays nothing for them. A solver that fuses the artificial viscosity
-        into its pressure pass passes artificial_viscosity=False."""
+        into its pressure pass, or does not use near-pressure (DFSPH), switches them off here."""
         P, cfg = self.particles, self.config
         nbr, cnt = self.grid.nbr, self.grid.count
         set_gravity(acc, cfg.gravity)
         args = (self.all_pos, self.all_vel, self.all_rho, P.n, nbr, cnt, cfg.mass,
                 self._gradient_kernel, cfg.support, cfg.h)
-        if artificial_viscosity and cfg.artificial_viscosity > 0.0:
+        if with_artificial_viscosity and cfg.artificial_viscosity > 0.0:
             artificial_viscosity(*args, cfg.artificial_viscosity, cfg.c0, acc)
         if cfg.viscosity > 0.0:
             laminar_viscosity(*args, cfg.viscosity, acc)
-        if cfg.near_pressure > 0.0:
+        if with_near_pressure and cfg.near_pressure > 0.0:
             self._near_pressure(acc)
         if self.interaction is not None:
             it = self.interaction

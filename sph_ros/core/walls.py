@@ -155,13 +155,26 @@ class Container:
     def moving(self) -> bool:
         return self.target != (self.width, self.height)
 
+    def velocity_for(self, dt: float):
+        """Velocity of the right and top walls during a step of dt (toward the target, at most
+        wall_speed), without moving them."""
+        if dt <= 0:
+            return (0.0, 0.0)
+        step = self.wall_speed * dt
+        dW = min(max(self.target[0] - self.width, -step), step)
+        dH = min(max(self.target[1] - self.height, -step), step)
+        return (dW / dt, dH / dt)
+
     def advance(self, dt: float) -> None:
         """Move the right and top walls toward the target by at most wall_speed * dt."""
-        step = self.wall_speed * dt
-        newW = self.width + min(max(self.target[0] - self.width, -step), step)
-        newH = self.height + min(max(self.target[1] - self.height, -step), step)
-        self.velocity = ((newW - self.width) / dt, (newH - self.height) / dt) if dt > 0 else (0.0, 0.0)
-        self.width, self.height = newW, newH
+        self.velocity = self.velocity_for(dt)
+        if dt > 0:
+            self.width += self.velocity[0] * dt
+            self.height += self.velocity[1] * dt
+        if abs(self.width - self.target[0]) < 1e-12 * self.target[0]:
+            self.width = self.target[0]       # land exactly, not within round-off
+        if abs(self.height - self.target[1]) < 1e-12 * self.target[1]:
+            self.height = self.target[1]
 
 
 def allowed_size(width: float, height: float, *, rest_area: float, min_fill_ratio: float,

@@ -1,0 +1,212 @@
+"""Divergence-free SPH (solver="dfsph"): both solves converge, hydrostatics, the dam break,
+momentum, walls and resize, non-convergence reporting, the divergence guard."""
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from sph_ros.core import (ContainerClampWarning, SimConfig, Simulation, SimulationDiverged)
+from sph_ros.core.solvers.dfsph import (DFSPHConvergenceWarning, NearPressureIgnoredWarning,
+                                        hydrostatic_guess)
+
+
+def inside(sim):
+    x, y = sim.positions.T
+    W, H = sim.container
+    return bool(np.all((x >= 0) & (x <= W) & (y >= 0) & (y <= H)))
+
+
+def solves_converged(d, cfg):
+    return (d["nonconverged_solves"] == 0 and d["solver_converged"]
+            and d["density_solve_error"] <= cfg.density_tolerance
+            and d["divergence_solve_error"] <= cfg.divergence_tolerance)
+
+
+def test_tank_at_rest_holds_hydrostatic_pressure():
+    # The per-step stopping test lets a pressure error act as up to tolerance x H / dt^2
+    # (solvers/dfsph.py); a tight divergence tolerance closes that band, at ~1 iteration/step.
+    depth, g = 1.0, 9.81
+    sim = Simulation.from_scene("tank", dx=0.05, solver="dfsph", depth=depth, width=1.0,
+                                height=1.3, divergence_tolerance=1e-5)
+    cfg = sim.config
+    iterations = 0
+    for _ in range(10):
+        sim.advance(0.1)
+        d = sim.diagnostics()
+        assert solves_converged(d, cfg)
+        assert d["density_error_mean"] < cfg.density_tolerance
+        iterations += d["divergence_iterations_mean"] + d["density_iterations_mean"]
+    assert iterations > 0                       # the solves did work, and report it
+    assert d["max_speed"] < 0.01 * math.sqrt(2 * g * depth)
+    assert d["wall_corrections"] == 0
+    # floor pressure extrapolated along the hydrostatic gradient: within 1 % of rho0 g D
+    y, p = sim.positions[:, 1], sim.pressures
+    floor = y < cfg.dx
+    D = sim.n * cfg.dx ** 2 / sim.container[0]
+    p_floor = np.mean(p[floor] + cfg.rest_density * g * y[floor])
+    assert p_floor == pytest.approx(cfg.rest_density * g * D, rel=0.01)
+    assert np.all(p >= 0.0)
+
+
+def test_tank_with_default_tolerances_converges_every_step():
+    sim = Simulation.from_scene("tank", dx=0.05, solver="dfsph", depth=0.8, width=1.0,
+                                height=1.2)
+    for _ in range(5):
+        sim.advance(0.1)
+        d = sim.diagnostics()
+        assert solves_converged(d, sim.config)
+        assert d["density_error_mean"] < sim.config.density_tolerance
+
+
+def test_dam_break_density_error_dt_and_front():
+    dx = 0.05
+    sim = Simulation.from_scene("dam_break", dx=dx, solver="dfsph")
+    wc = Simulation.from_scene("dam_break", dx=dx, solver="wcsph")
+    cfg = sim.config
+    dts = []
+    for _ in range(6):
+        sim.advance(0.05)
+        d = sim.diagnostics()
+        assert solves_converged(d, cfg)
+        assert d["density_error_mean"] < cfg.density_tolerance
+        assert d["density_iterations_max"] >= 1     # a moving liquid needs the density solve
+        dts.append(0.05 / d["substeps"])
+    wc.advance(0.05)
+    dt_wc = 0.05 / wc.diagnostics()["substeps"]
+    assert min(dts) >= 10 * dt_wc                   # limited by the flow speed, not c0
+    # Martin & Moyce: at T = t sqrt(2g/a) = 1.33 the front has reached about Z = 1.9
+    assert 1.4 < sim.positions[:, 0].max() < 2.6
+    assert inside(sim) and np.all(np.isfinite(sim.velocities))
+
+
+def test_pair_forces_conserve_momentum():
+    # A blob away from the walls, gravity off, every pair term on, both solves working hard
+    # (random packing): total momentum changes only by round-off.
+    rng = np.random.default_rng(2)
+    cfg = SimConfig(dx=0.02, solver="dfsph", gravity=0.0, sound_speed=20.0,
+                    artificial_viscosity=0.3, viscosity=1e-3)
+    pos = rng.uniform(1.7, 2.3, (900, 2))
+    vel = rng.normal(0.0, 0.3, (900, 2))
+    sim = Simulation(cfg, pos, (4.0, 4.0), vel)
+    p0 = cfg.mass * sim.velocities.sum(axis=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DFSPHConvergenceWarning)
+        sim.advance(0.02)
+    d = sim.diagnostics()
+    assert sim.ghosts.n == 0
+    assert d["density_iterations_max"] > 0 and d["divergence_iterations_max"] > 0
+    p1 = cfg.mass * sim.velocities.sum(axis=0)
+    moved = cfg.mass * np.abs(sim.velocities).sum()
+    iterations = d["steps"] * (2 + d["density_iterations_max"] + d["divergence_iterations_max"])
+    assert np.all(np.abs(p1 - p0) <= 1e-12 * moved * iterations)
+    assert np.abs(p1 - p0).max() < 1e-9 * moved
+
+
+def test_no_particle_leaves_during_a_fast_shrink():
+    sim = Simulation.from_scene("dam_break", dx=0.05, solver="dfsph", wall_speed=5.0)
+    sim.advance(0.2)
+    with pytest.warns(ContainerClampWarning):
+        r = sim.resize(0.1, 0.1)
+    n = sim.n
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DFSPHConvergenceWarning)
+        for _ in range(3000):
+            sim.step()
+            assert inside(sim)
+            if sim.container == (r.width, r.height):
+                break
+        assert sim.container == (r.width, r.height)
+        for _ in range(100):
+            sim.step()
+            assert inside(sim)
+    assert sim.n == n and np.all(np.isfinite(sim.velocities))
+    # squeezed to 1.1 x its rest area, the liquid is still held near rest density
+    assert sim.diagnostics()["density_error_mean"] < 0.01
+
+
+def test_moving_wall_pushes_the_liquid_through_the_solves():
+    sim = Simulation.from_scene("tank", dx=0.05, solver="dfsph", depth=0.5, width=2.0,
+                                height=1.5, wall_speed=1.0)
+    x_before = sim.positions[:, 0].max()
+    sim.resize(1.2, 1.5)
+    for _ in range(6):
+        sim.advance(0.2)
+        d = sim.diagnostics()
+        assert d["density_error_mean"] < 2 * sim.config.density_tolerance
+    assert sim.container[0] == pytest.approx(1.2)
+    assert sim.positions[:, 0].max() <= 1.2 < x_before
+    assert sim.positions[:, 1].max() > 0.5 + 0.1          # pushed liquid rose
+    # pushed by pressure, not by the clamp: hardly any particle needed correcting
+    assert d["wall_corrections"] <= 0.01 * sim.n
+
+
+def test_non_convergence_is_reported_and_throttled():
+    sim = Simulation.from_scene("dam_break", dx=0.05, solver="dfsph", max_iterations=1,
+                                density_tolerance=1e-6, divergence_tolerance=1e-6)
+    with pytest.warns(DFSPHConvergenceWarning, match="did not converge") as record:
+        sim.advance(0.5)
+    d = sim.diagnostics()
+    assert not d["solver_converged"]
+    assert d["nonconverged_solves"] > 10
+    assert d["nonconverged_solves_total"] >= d["nonconverged_solves"]
+    assert d["density_iterations_max"] <= 1 and d["divergence_iterations_max"] <= 1
+    ours = [w for w in record if issubclass(w.category, DFSPHConvergenceWarning)]
+    assert len(ours) == 1                     # at most one per simulated second
+    with pytest.warns(DFSPHConvergenceWarning):
+        sim.advance(1.0)                       # the next second warns again
+
+
+def test_live_config_changes_apply():
+    sim = Simulation.from_scene("dam_break", dx=0.05, solver="dfsph")
+    sim.advance(0.2)
+    dt = sim.solver.max_dt()
+    sim.update_config(cfl_number=0.05)
+    assert sim.solver.max_dt() < dt
+    sim.update_config(max_iterations=1, density_tolerance=1e-6)
+    with pytest.warns(DFSPHConvergenceWarning):
+        sim.advance(0.05)
+
+
+def test_divergence_is_caught_and_the_last_good_state_kept():
+    cfg = SimConfig(dx=0.05, solver="dfsph", reference_height=1.0)
+    pos = np.array([[0.5, 0.5], [0.52, 0.5], [1.0, 1.0]])
+    vel = np.array([[1e300, 0.0], [0.0, 0.0], [0.0, 0.0]])  # finite, but |v|^2 overflows
+    sim = Simulation(cfg, pos, (2.0, 2.0), vel)
+    with pytest.raises(SimulationDiverged) as err:
+        sim.advance(0.1)
+    assert err.value.step == 1
+    assert sim.time == 0.0 and np.array_equal(sim.velocities, vel)
+    assert np.array_equal(sim.positions, pos)
+
+
+def test_viscosity_and_interaction_run_with_the_solver():
+    sim = Simulation.from_scene("dam_break", dx=0.05, solver="dfsph", viscosity=1e-3)
+    sim.set_interaction(0.5, 1.0, 0.3, -200.0)
+    sim.advance(0.1)
+    d = sim.diagnostics()
+    assert solves_converged(d, sim.config) and np.all(np.isfinite(sim.velocities))
+    x, y = sim.positions.T
+    near = np.hypot(x - 0.5, y - 1.0) < 0.1
+    assert not near.any()                     # repelled from the point
+
+
+def test_hydrostatic_guess_starts_each_surface_at_zero():
+    dx = 0.1
+    pool = np.array([[0.05, 0.05], [0.05, 0.15]])
+    block = np.array([[0.05, 1.05], [0.05, 1.15]])    # above a gap: its own surface
+    p = hydrostatic_guess(np.vstack([pool, block]), dx, 1000.0, 10.0)
+    np.testing.assert_allclose(p, [1000.0, 0.0, 1000.0, 0.0])
+
+
+def test_near_pressure_is_not_applied_and_says_so():
+    with pytest.warns(NearPressureIgnoredWarning, match="not applied"):
+        sim = Simulation.from_scene("dam_break", dx=0.1, solver="dfsph", near_pressure=1.0)
+    ref = Simulation.from_scene("dam_break", dx=0.1, solver="dfsph")
+    e0 = sum(sim.diagnostics()[k] for k in ("kinetic_energy", "potential_energy"))
+    sim.advance(0.15)
+    ref.advance(0.15)
+    d = sim.diagnostics()
+    assert d["near_pressure_applied"] is False
+    np.testing.assert_allclose(sim.positions, ref.positions, rtol=0, atol=1e-12)
+    assert d["kinetic_energy"] + d["potential_energy"] <= e0 * 1.005
