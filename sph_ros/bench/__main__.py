@@ -20,7 +20,8 @@ def parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--quick", action="store_true",
-                        help="a reduced plan that finishes in about a minute (after JIT)")
+                        help="the reduced plan (on 2 cores: precision ~1 min, throughput ~2 min, "
+                             "stress ~4 min); without it the full plan")
     common.add_argument("--out", type=Path, default=Path("bench_results"),
                         help="directory for the .md/.json (and .png) results "
                              "(default: %(default)s)")

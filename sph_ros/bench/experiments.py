@@ -37,7 +37,7 @@ T_WINDOW = (0.4, 2.5)   # the comparison window of the benchmark
 
 
 def surge_front(t_min: float = T_WINDOW[0], t_max: float = T_WINDOW[1]) -> np.ndarray:
-    """Both column sizes pooled, sorted by T, restricted to t_min <= T <= t_max: (k, 2) of (T, Z)."""
+    """Both column sizes pooled, sorted by T, with t_min <= T <= t_max: (k, 2) of (T, Z)."""
     data = np.vstack([COLUMN_1125_IN, COLUMN_225_IN])
     data = data[np.argsort(data[:, 0])]
     keep = (data[:, 0] >= t_min) & (data[:, 0] <= t_max)

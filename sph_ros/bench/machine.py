@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import datetime
+import hashlib
 import os
 import platform
 import subprocess
@@ -41,6 +42,16 @@ def _git_revision() -> str:
     return f"{rev}{' + uncommitted core changes' if dirty else ''}" if rev else "unknown"
 
 
+def core_digest() -> str:
+    """Short hash of the core's sources: names the exact code measured, committed or not."""
+    core = Path(__file__).resolve().parents[1] / "core"
+    h = hashlib.sha1()
+    for f in sorted(core.rglob("*.py")):
+        h.update(f.relative_to(core).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:10]
+
+
 def load_average() -> tuple | None:
     try:
         return tuple(round(v, 2) for v in os.getloadavg())
@@ -62,6 +73,7 @@ def describe() -> dict:
         "numpy": numpy.__version__,
         "numba": numba.__version__,
         "revision": _git_revision(),
+        "core_digest": core_digest(),
         # Other work on the machine slows every timing; the load says how much to trust them.
         "load_average_start": load_average(),
     }
@@ -71,6 +83,7 @@ def summary(info: dict) -> str:
     """One line for the head of a report."""
     return (f"{info['cpu']}, {info['cores']} cores ({info['numba_threads']} numba threads), "
             f"{info['memory_gib']} GiB, {info['os']}, Python {info['python']}, numpy "
-            f"{info['numpy']}, numba {info['numba']}; sph_ros {info['revision']}; {info['date']}; "
+            f"{info['numpy']}, numba {info['numba']}; sph_ros {info['revision']} (core sources "
+            f"{info['core_digest']}); {info['date']}; "
             f"load average at start {info['load_average_start']}, at end "
             f"{info.get('load_average_end')}")

@@ -35,22 +35,32 @@ class RunRecord:
     steps: int = 0
     sim_time: float = 0.0
     wall_s: float = 0.0
+    cpu_s: float = 0.0            # process CPU time (all threads): less sensitive to other load
     nan_count: int = 0            # particles with a non-finite position/velocity/density/pressure
     outside_max: int = 0          # most particles seen outside the container at a check
     density_error_max: float = 0.0
+    density_error_max_time: float = 0.0   # simulated time [s] (from the run's start) of that max
+    density_error_max_container: tuple = ()   # (W, H) of the walls then
+    speed_max: float = 0.0
     energy_start: float = 0.0
     energy_max: float = 0.0
     energy_end: float = 0.0
     checks: int = 0
+    wall_corrections: int = 0     # particles the wall clamp had to put back, summed over steps
     diverged: dict | None = None  # {"step", "time", "quantity", "message", "state_restored"}
     silent_nan: bool = False
     error: str | None = None      # an exception other than SimulationDiverged
+    stopped: str | None = None    # the wall-time budget ran out before the run's budget
     samples: list = field(default_factory=list)
     final: dict = field(default_factory=dict)
 
     @property
     def wall_per_sim_s(self) -> float:
         return self.wall_s / self.sim_time if self.sim_time > 0 else math.nan
+
+    @property
+    def cpu_per_sim_s(self) -> float:
+        return self.cpu_s / self.sim_time if self.sim_time > 0 else math.nan
 
     @property
     def energy_drift(self) -> float:
@@ -68,6 +78,8 @@ class RunRecord:
         why = []
         if self.error:
             why.append(f"error: {self.error}")
+        if self.stopped:
+            why.append(self.stopped)
         if self.silent_nan:
             why.append("NaN without SimulationDiverged")
         if self.diverged:
@@ -83,7 +95,8 @@ class RunRecord:
 
     def as_dict(self) -> dict:
         d = asdict(self)
-        d.update(wall_per_sim_s=self.wall_per_sim_s, energy_drift=self.energy_drift,
+        d.update(wall_per_sim_s=self.wall_per_sim_s, cpu_per_sim_s=self.cpu_per_sim_s,
+                 energy_drift=self.energy_drift,
                  energy_gain=self.energy_gain, lost=self.lost)
         return d
 
@@ -110,13 +123,15 @@ def health(sim: Simulation) -> tuple[int, int]:
 
 def run(sim: Simulation, label: str, *, duration: float | None = None, steps: int | None = None,
         chunk: float = 0.02, sample_times=(), observe: Callable[[Simulation], dict] | None = None,
-        events: Callable[[Simulation], None] | None = None, progress: Progress | None = None
-        ) -> RunRecord:
+        events: Callable[[Simulation], None] | None = None, progress: Progress | None = None,
+        max_wall_s: float | None = None) -> RunRecord:
     """Advance `sim` until `duration` simulated seconds or `steps` sub-steps (whichever first).
 
     `sample_times` (simulated seconds from now, ascending) are hit exactly and `observe(sim)` is
     recorded there (with the time); without them `observe` runs after every chunk. `events(sim)`
     runs before every chunk (e.g. a resize). Resize clamp warnings are expected here and muted.
+    `max_wall_s` stops a run that costs more wall time than that (a solver far slower than
+    planned must not stall a whole benchmark); the record then says so.
     """
     if duration is None and steps is None:
         raise ValueError("run needs a duration or a step budget")
@@ -125,13 +140,13 @@ def run(sim: Simulation, label: str, *, duration: float | None = None, steps: in
     t_end = t0 + duration if duration is not None else math.inf
     pending = [t0 + t for t in sample_times]
     rec = RunRecord(label=label, n_start=sim.n)
-    _check(sim, rec)
+    _check(sim, rec, t0)
     rec.energy_max = rec.energy_start = mechanical_energy(sim.diagnostics())
-    wall = 0.0
+    wall = cpu = 0.0
 
     def budget_left() -> bool:
-        return (sim.time < t_end - 1e-12 * max(1.0, t_end)
-                and (steps is None or sim.steps - s0 < steps))
+        time_left = duration is None or sim.time < t_end - 1e-12 * max(1.0, t_end)
+        return time_left and (steps is None or sim.steps - s0 < steps)
 
     try:
         with warnings.catch_warnings():
@@ -140,16 +155,21 @@ def run(sim: Simulation, label: str, *, duration: float | None = None, steps: in
                 if events is not None:
                     events(sim)
                 target = min(sim.time + chunk, t_end, pending[0] if pending else math.inf)
-                tic = time.perf_counter()
+                tic, cpu_tic = time.perf_counter(), time.process_time()
                 sim.advance(target - sim.time)
                 wall += time.perf_counter() - tic
-                if not _check(sim, rec):
+                cpu += time.process_time() - cpu_tic
+                if not _check(sim, rec, t0):
                     break
                 if observe is not None and (not sample_times or
                                             (pending and sim.time >= pending[0] - 1e-12)):
                     rec.samples.append({"t": sim.time - t0, **observe(sim)})
                     if pending:
                         pending.pop(0)
+                if max_wall_s is not None and wall > max_wall_s and budget_left():
+                    rec.stopped = (f"stopped: wall budget {max_wall_s:g} s spent at "
+                                   f"t = {sim.time - t0:.4g} s, step {sim.steps - s0}")
+                    break
                 if progress is not None:
                     frac = (sim.time - t0) / (t_end - t0) if duration else 0.0
                     if steps:
@@ -162,7 +182,7 @@ def run(sim: Simulation, label: str, *, duration: float | None = None, steps: in
     except Exception as exc:  # noqa: BLE001 - a crash in one case is reported, not fatal
         rec.error = f"{type(exc).__name__}: {exc}"
         rec.final["traceback"] = traceback.format_exc(limit=4)
-    rec.wall_s = wall
+    rec.wall_s, rec.cpu_s = wall, cpu
     rec.steps = sim.steps - s0
     rec.sim_time = sim.time - t0
     rec.n_end = sim.n
@@ -172,27 +192,49 @@ def run(sim: Simulation, label: str, *, duration: float | None = None, steps: in
     return rec
 
 
-def _check(sim: Simulation, rec: RunRecord) -> bool:
+def _check(sim: Simulation, rec: RunRecord, t0: float) -> bool:
     """Fold the current state into the record; False when the run must stop (silent NaN)."""
     bad, outside = health(sim)
     d = sim.diagnostics()
     rec.checks += 1
+    if rec.checks > 1:   # the first check precedes this run's first advance
+        rec.wall_corrections += int(d.get("wall_corrections", 0))
     rec.nan_count = max(rec.nan_count, bad)
     rec.outside_max = max(rec.outside_max, outside)
     if bad:
         rec.silent_nan = True
         return False
-    rec.density_error_max = max(rec.density_error_max, d["density_error_max"])
+    if d["density_error_max"] > rec.density_error_max:
+        rec.density_error_max = d["density_error_max"]
+        rec.density_error_max_time = d["time"] - t0
+        rec.density_error_max_container = (round(d["container_width"], 4),
+                                           round(d["container_height"], 4))
+    rec.speed_max = max(rec.speed_max, d["max_speed"])
     rec.energy_max = max(rec.energy_max, mechanical_energy(d))
     return True
 
 
-def solver_available(solver: str) -> str | None:
-    """None when the core can build `solver`, else the reason it gave (e.g. 'not available')."""
+def solver_missing(solver: str) -> bool:
+    """True only when the core says the solver is not available (built without it); any other
+    failure propagates, so a broken solver is never mistaken for an absent one."""
     try:
         Simulation.from_scene("tank", dx=0.1, solver=solver)
     except ValueError as exc:
         if "not available" in str(exc):
-            return str(exc)
+            return True
         raise
+    return False
+
+
+def solver_available(solver: str) -> str | None:
+    """None when the core can build and step `solver`, else why not: the core's own 'not
+    available', or the error of a solver that exists but fails (e.g. still being written)."""
+    try:
+        Simulation.from_scene("tank", dx=0.1, solver=solver).advance(0.005)
+    except ValueError as exc:
+        if "not available" in str(exc):
+            return str(exc)
+        return f"fails to build or step: {type(exc).__name__}: {exc}"
+    except Exception as exc:  # noqa: BLE001 - one broken solver must not stop the benchmark
+        return f"fails to build or step: {type(exc).__name__}: {exc}"
     return None

@@ -24,36 +24,40 @@ def _median_ms(fn, repeats: int) -> float:
     return float(np.median(times))
 
 
-def measure(sim, frame_step_ms: float, repeats: int = 20) -> list[dict]:
-    """Rows {what, ms, fraction}: the cost per frame and its ratio to `frame_step_ms`, the
-    stepping time of one frame (ms/step x sub-steps per frame)."""
-    rows = []
+def measure(sim, repeats: int = 20) -> dict:
+    """{"cloud_ms", "rerun_ms", "rerun_flush_ms", "note"}: per-frame costs of one state [ms],
+    None where not measured (with the reason in note)."""
+    out = {"cloud_ms": None, "rerun_ms": None, "rerun_flush_ms": None, "note": ""}
+    notes = []
     try:
         from std_msgs.msg import Header
 
         from sph_ros.bridge.pointcloud import cloud_from_simulation
         header = Header(frame_id="map")
         cloud_from_simulation(header, sim)                      # first call imports/allocates
-        ms = _median_ms(lambda: cloud_from_simulation(header, sim), repeats)
-        rows.append({"what": "PointCloud2 build (cloud_from_simulation)", "ms": ms,
-                     "fraction": ms / frame_step_ms, "note": ""})
+        out["cloud_ms"] = _median_ms(lambda: cloud_from_simulation(header, sim), repeats)
     except (ImportError, AttributeError, TypeError) as exc:
-        rows.append({"what": "PointCloud2 build", "ms": None, "fraction": None,
-                     "note": f"not measured: {type(exc).__name__}: {exc}"})
+        notes.append(f"PointCloud2 not measured: {type(exc).__name__}: {exc}")
     try:
         from sph_ros.bridge.rerun_log import RerunLog
         with tempfile.TemporaryDirectory() as tmp:
             log = RerunLog(f"save:{Path(tmp) / 'bench.rrd'}", rate=1e6)
             values = sim.diagnostics()
             log.log(sim, values, force=True)
-            ms = _median_ms(lambda: log.log(sim, values, force=True), repeats)
+            out["rerun_ms"] = _median_ms(lambda: log.log(sim, values, force=True), repeats)
             tic = time.perf_counter()
-            log.close()                                          # flush: what the calls queued
-            flush_ms = (time.perf_counter() - tic) * 1e3 / (repeats + 1)
-        rows.append({"what": "rerun log call (RerunLog.log, save sink)", "ms": ms,
-                     "fraction": ms / frame_step_ms,
-                     "note": f"+ {flush_ms:.2f} ms/frame finishing in rerun's writer thread"})
+            log.close()              # what the calls queued for rerun's writer thread
+            out["rerun_flush_ms"] = (time.perf_counter() - tic) * 1e3 / (repeats + 1)
     except (ImportError, AttributeError, TypeError) as exc:
-        rows.append({"what": "rerun log", "ms": None, "fraction": None,
-                     "note": f"not measured: {type(exc).__name__}: {exc}"})
-    return rows
+        notes.append(f"rerun not measured: {type(exc).__name__}: {exc}")
+    out["note"] = "; ".join(notes)
+    return out
+
+
+def node_dx(default: float = 0.05) -> float:
+    """The node's default particle spacing, if the bridge is there to say it."""
+    try:
+        from sph_ros.bridge.parameters import NODE_DX
+        return float(NODE_DX)
+    except ImportError:
+        return default

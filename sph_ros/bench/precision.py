@@ -18,11 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from sph_ros.core import SimConfig, Simulation
-from sph_ros.core.config import INTEGRATORS, KERNELS, SOLVERS
+from sph_ros.core import Simulation
+from sph_ros.core.config import KERNELS, SOLVERS
 
 from . import experiments, gauges, machine, report
 from .measure import RunRecord, run, solver_available
+from .policy import DEFAULT as DEFAULT_POLICY
+from .policy import Policy, sweep
 from .progress import Progress
 
 COLUMN = 1.0                                   # a: column width [m]; the scene's default
@@ -30,26 +32,7 @@ DAM = dict(column_width=COLUMN, column_height=2.0 * COLUMN, width=4.0, height=3.
 TANK = dict(depth=1.0, width=2.0, height=1.5)
 T_GRID = np.round(np.arange(0.0, experiments.T_WINDOW[1] + 1e-9, 0.05), 10)
 MAX_DELAY_T = 0.5                              # largest gate delay the fit may use
-
-
-@dataclass(frozen=True)
-class Policy:
-    """A time-step policy: integrator and a multiple of the default CFL and force numbers."""
-    integrator: str
-    multiple: float
-
-    @property
-    def name(self) -> str:
-        return f"{self.integrator} x{self.multiple:g}"
-
-    def config(self) -> dict:
-        d = SimConfig()
-        return dict(integrator=self.integrator, cfl_number=d.cfl_number * self.multiple,
-                    force_number=d.force_number * self.multiple)
-
-
-DEFAULT_POLICY = Policy(SimConfig().integrator, 1.0)
-POLICIES = tuple(Policy(i, m) for i in INTEGRATORS for m in (1.0, 2.0))
+POLICIES = tuple(sweep((1.0, 2.0)))
 
 
 @dataclass(frozen=True)
@@ -57,14 +40,18 @@ class Plan:
     dx: tuple
     reference_dx: float
     settle: float          # tank settling time [s]
+    max_wall_s: float      # per run: a setting slower than this is reported as stopped
+    policies: tuple = POLICIES
 
 
-QUICK = Plan(dx=(0.1, 0.05), reference_dx=0.025, settle=1.5)
-FULL = Plan(dx=(0.08, 0.04, 0.02), reference_dx=0.01, settle=3.0)
+QUICK = Plan(dx=(0.1, 0.05), reference_dx=0.025, settle=1.0, max_wall_s=30.0,
+             policies=(DEFAULT_POLICY, Policy("kdk", 2.0), Policy("euler", 1.0)))
+FULL = Plan(dx=(0.08, 0.04, 0.02), reference_dx=0.01, settle=3.0, max_wall_s=1800.0)
 
 
 # ---- the two runs -------------------------------------------------------------------------------
-def dam_break(solver: str, kernel: str, dx: float, policy: Policy) -> tuple[RunRecord, np.ndarray]:
+def dam_break(solver: str, kernel: str, dx: float, policy: Policy, max_wall_s: float
+              ) -> tuple[RunRecord, np.ndarray]:
     """Run the dam break through T = 2.5; returns the record and Z on T_GRID (NaN if cut short)."""
     sim = Simulation.from_scene("dam_break", dx=dx, solver=solver, kernel=kernel,
                                 **policy.config(), **DAM)
@@ -74,14 +61,16 @@ def dam_break(solver: str, kernel: str, dx: float, policy: Policy) -> tuple[RunR
     label = f"dam_break {solver}/{kernel} dx={dx:g} {policy.name}"
     rec = run(sim, label, duration=T_GRID[-1] / scale, sample_times=T_GRID / scale,
               observe=lambda s: {"Z": gauges.surge_front(s.positions, gauge, gap) / COLUMN},
-              progress=Progress(label))
+              progress=Progress(label), max_wall_s=max_wall_s)
+    _done(label, rec)
     Z = np.full(T_GRID.shape, np.nan)
     for k, smp in enumerate(rec.samples[:len(T_GRID)]):
         Z[k] = smp["Z"]
     return rec, Z
 
 
-def hydrostatics(solver: str, kernel: str, dx: float, policy: Policy, settle: float) -> dict:
+def hydrostatics(solver: str, kernel: str, dx: float, policy: Policy, settle: float,
+                 max_wall_s: float) -> dict:
     sim = Simulation.from_scene("tank", dx=dx, solver=solver, kernel=kernel, **policy.config(),
                                 **TANK)
     cfg = sim.config
@@ -91,14 +80,23 @@ def hydrostatics(solver: str, kernel: str, dx: float, policy: Policy, settle: fl
     label = f"tank {solver}/{kernel} dx={dx:g} {policy.name}"
     rec = run(sim, label, duration=settle, sample_times=times, progress=Progress(label),
               observe=lambda s: {"p_floor": gauges.floor_pressure(
-                  s.positions, s.pressures, cfg.rest_density, cfg.gravity, dx)})
+                  s.positions, s.pressures, cfg.rest_density, cfg.gravity, dx)},
+              max_wall_s=max_wall_s)
+    _done(label, rec)
     p_floor = np.mean([s["p_floor"] for s in rec.samples]) if rec.samples else math.nan
     return {"particles": rec.n_start, "steps": rec.steps, "wall_per_sim_s": rec.wall_per_sim_s,
+            "cpu_per_sim_s": rec.cpu_per_sim_s,
+            "final": rec.final,
             "floor_pressure_error": p_floor / p_ref - 1.0,
             "density_error_mean": rec.final.get("density_error_mean"),
             "density_error_max": rec.final.get("density_error_max"),
             "residual_speed": rec.final.get("max_speed", math.nan) / math.sqrt(cfg.gravity * depth),
             "note": "; ".join(rec.lost)}
+
+
+def _done(label: str, rec: RunRecord) -> None:
+    Progress(label).done(f"{rec.steps} steps, {rec.wall_s:.1f} s"
+                         + (f" ({'; '.join(rec.lost)})" if rec.lost else ""))
 
 
 # ---- errors --------------------------------------------------------------------------------------
@@ -135,16 +133,18 @@ def benchmark(plan: Plan) -> dict:
             continue
         for kernel in KERNELS:
             _warm_up(solver, kernel)
-            rec, Z_ref = dam_break(solver, kernel, plan.reference_dx, DEFAULT_POLICY)
+            rec, Z_ref = dam_break(solver, kernel, plan.reference_dx, DEFAULT_POLICY,
+                                   plan.max_wall_s)
             dam_rows.append(_dam_row(solver, kernel, plan.reference_dx, DEFAULT_POLICY, rec,
                                      Z_ref, None, reference=True))
-            for policy in POLICIES:
+            for policy in plan.policies:
                 for dx in plan.dx:
-                    rec, Z = dam_break(solver, kernel, dx, policy)
+                    rec, Z = dam_break(solver, kernel, dx, policy, plan.max_wall_s)
                     dam_rows.append(_dam_row(solver, kernel, dx, policy, rec, Z, Z_ref))
                     tank_rows.append({"solver": solver, "kernel": kernel, "dx": dx,
                                       "policy": policy.name,
-                                      **hydrostatics(solver, kernel, dx, policy, plan.settle)})
+                                      **hydrostatics(solver, kernel, dx, policy, plan.settle,
+                                                     plan.max_wall_s)})
     return {"dam_break": dam_rows, "hydrostatics": tank_rows, "skipped": skipped}
 
 
@@ -154,15 +154,17 @@ def _warm_up(solver: str, kernel: str) -> None:
         for scene in ("dam_break", "tank"):
             sim = Simulation.from_scene(scene, dx=0.1, solver=solver, kernel=kernel,
                                         **policy.config())
-            run(sim, "warm-up", duration=0.01)
+            run(sim, "warm-up", duration=0.01, max_wall_s=60.0)
 
 
 def _dam_row(solver, kernel, dx, policy, rec: RunRecord, Z, Z_ref, reference=False) -> dict:
     row = {"solver": solver, "kernel": kernel, "dx": dx, "policy": policy.name,
            "particles": rec.n_start, "steps": rec.steps, "wall_s": rec.wall_s,
-           "wall_per_sim_s": rec.wall_per_sim_s, **front_errors(Z, Z_ref),
+           "mean_dt_ms": 1e3 * rec.sim_time / rec.steps if rec.steps else math.nan,
+           "wall_per_sim_s": rec.wall_per_sim_s, "cpu_per_sim_s": rec.cpu_per_sim_s,
+           **front_errors(Z, Z_ref),
            "density_error_max": rec.density_error_max, "reference": reference,
-           "Z": Z.tolist(), "note": "; ".join(rec.lost)}
+           "Z": Z.tolist(), "final": rec.final, "note": "; ".join(rec.lost)}
     if reference:
         row["note"] = "; ".join(["self-convergence reference", *rec.lost])
     return row
@@ -170,7 +172,8 @@ def _dam_row(solver, kernel, dx, policy, rec: RunRecord, Z, Z_ref, reference=Fal
 
 DAM_COLUMNS = [("solver", "solver", ""), ("kernel", "kernel", ""), ("dx [m]", "dx", "g"),
                ("policy", "policy", ""), ("particles", "particles", "d"), ("steps", "steps", "d"),
-               ("wall s / sim s", "wall_per_sim_s", ".2f"),
+               ("mean dt [ms]", "mean_dt_ms", ".3f"), ("wall s / sim s", "wall_per_sim_s", ".2f"),
+               ("CPU s / sim s", "cpu_per_sim_s", ".2f"),
                ("front vs M&M, RMS ΔZ", "exp_rms", ".3f"),
                ("after gate delay", "exp_rms_delayed", ".3f"), ("delay ΔT", "delay_T", ".2f"),
                ("vs reference, RMS ΔZ", "ref_rms", ".3f"),
@@ -178,6 +181,7 @@ DAM_COLUMNS = [("solver", "solver", ""), ("kernel", "kernel", ""), ("dx [m]", "d
 TANK_COLUMNS = [("solver", "solver", ""), ("kernel", "kernel", ""), ("dx [m]", "dx", "g"),
                 ("policy", "policy", ""), ("particles", "particles", "d"), ("steps", "steps", "d"),
                 ("wall s / sim s", "wall_per_sim_s", ".2f"),
+                ("CPU s / sim s", "cpu_per_sim_s", ".2f"),
                 ("floor p / ρ0gD − 1", "floor_pressure_error", "+.2%"),
                 ("mean density error", "density_error_mean", ".3%"),
                 ("max density error", "density_error_max", ".2%"),
@@ -192,12 +196,14 @@ def pareto_panels(result: dict) -> list[dict]:
                 continue
             e = r.get(key)
             e = abs(e) if absolute and e is not None else e
-            out.setdefault(f"{r['solver']}/{r['kernel']}/{r['policy']}", []).append(
+            out.setdefault((f"{r['solver']}/{r['kernel']}", r["policy"]), []).append(
                 (r["wall_per_sim_s"], e if e is not None else math.nan, f"{r['dx']:g}"))
         return out
     return [
-        {"title": "dam break front vs Martin & Moyce (no delay)", "ylabel": "RMS ΔZ (Z = x/a)",
-         "series": series(result["dam_break"], "exp_rms")},
+        {"title": "dam break front vs Martin & Moyce\n(solid: as measured; dashed: after the "
+                  "fitted gate delay)", "ylabel": "RMS ΔZ (Z = x/a)",
+         "series": series(result["dam_break"], "exp_rms"),
+         "alt_series": series(result["dam_break"], "exp_rms_delayed")},
         {"title": "dam break front vs finest-dx self reference", "ylabel": "RMS ΔZ",
          "series": series(result["dam_break"], "ref_rms")},
         {"title": "tank at rest: floor pressure", "ylabel": "|p_floor / ρ0 g D − 1|",
@@ -209,7 +215,8 @@ def main(quick: bool, out: Path, dx: tuple | None = None, reference_dx: float | 
          ) -> int:
     plan = QUICK if quick else FULL
     plan = Plan(dx=tuple(sorted(dx or plan.dx, reverse=True)),
-                reference_dx=reference_dx or plan.reference_dx, settle=plan.settle)
+                reference_dx=reference_dx or plan.reference_dx, settle=plan.settle,
+                max_wall_s=plan.max_wall_s, policies=plan.policies)
     info = machine.describe()
     result = benchmark(plan)
     info["load_average_end"] = machine.load_average()
@@ -229,8 +236,9 @@ def main(quick: bool, out: Path, dx: tuple | None = None, reference_dx: float | 
           report.table(result["hydrostatics"], TANK_COLUMNS), ""]
     for s in result["skipped"]:
         md.append(f"Skipped solver `{s['solver']}`: {s['reason']}")
-    md.append(f"\nPlot: {plot}")
+    md.append(f"\nPlot: {plot.name} (next to this file)")
     text = "\n".join(md)
-    report.write(out, "precision", text, {"machine": info, "plan": plan.__dict__, **result})
+    plan_info = {**plan.__dict__, "policies": [p.name for p in plan.policies]}
+    report.write(out, "precision", text, {"machine": info, "plan": plan_info, **result})
     print(text)
     return 0

@@ -46,33 +46,48 @@ def _json_default(obj):
 def pareto_plot(path: Path, panels: list[dict], title: str) -> Path:
     """Log-log error against wall seconds per simulated second, one panel per error measure.
 
-    panels: [{"title", "ylabel", "series": {label: [(cost, error, point_label), ...]}}]; points of
-    one series (one setting at several resolutions) are joined by a line.
+    panels: [{"title", "ylabel", "series": {(family, variant): [(cost, error, point_label)]},
+    optionally "alt_series" (same form, drawn dashed with open markers, e.g. a corrected error)}].
+    A family (solver/kernel) keeps one colour, a variant (time-step policy) one marker; the
+    points of a series (one setting at several resolutions) are joined by a line.
     """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
-    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.4), squeeze=False)
+    keys = sorted({k for p in panels for k in p["series"]})
+    families = sorted({f for f, _ in keys})
+    variants = sorted({v for _, v in keys})
+    colours = {f: plt.cm.tab10(i % 10) for i, f in enumerate(families)}
+    markers = {v: "osD^vP*X"[i % 8] for i, v in enumerate(variants)}
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.4 * len(panels), 4.6), squeeze=False)
     for ax, panel in zip(axes[0], panels):
-        for k, (label, pts) in enumerate(sorted(panel["series"].items())):
-            pts = sorted((c, e, s) for c, e, s in pts if c > 0 and e > 0
-                         and math.isfinite(c) and math.isfinite(e))
-            if not pts:
-                continue
-            xs, ys, names = zip(*pts)
-            ax.plot(xs, ys, marker="os^vDP*X"[k % 8], label=label)
-            for x, y, s in pts:
-                ax.annotate(s, (x, y), textcoords="offset points", xytext=(4, 3), fontsize=7)
+        for series, alt in ((panel["series"], False), (panel.get("alt_series", {}), True)):
+            for key in keys:
+                pts = sorted((c, e, s) for c, e, s in series.get(key, [])
+                             if c and e and math.isfinite(c) and math.isfinite(e))
+                if not pts:
+                    continue
+                xs, ys, _ = zip(*pts)
+                ax.plot(xs, ys, marker=markers[key[1]], color=colours[key[0]], alpha=0.85,
+                        linestyle="--" if alt else "-", markerfacecolor="none" if alt else None,
+                        label=None if alt else f"{key[0]}, {key[1]}")
+                for x, y, s in pts:
+                    ax.annotate(s, (x, y), textcoords="offset points", xytext=(4, 3),
+                                fontsize=6, color=colours[key[0]])
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("wall seconds per simulated second")
         ax.set_ylabel(panel["ylabel"])
-        ax.set_title(panel["title"], fontsize=10)
+        ax.set_title(panel["title"], fontsize=9)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(4, max(len(labels), 1)), fontsize=7)
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.03 + 0.035 * math.ceil(len(labels) / 4), 1, 1))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)

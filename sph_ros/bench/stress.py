@@ -1,0 +1,342 @@
+"""sph_bench stress: stability cases. A case passes only when nothing was lost.
+
+"Lost" (measure.RunRecord.lost): a divergence, a NaN, a particle outside the container at any
+check, a change in particle count, or a crash. On top of that each case may bound the largest
+density error and the energy gain (max over the run of kinetic + potential energy, relative to
+the start); cases whose walls do work (resizes) have no energy bound. Groups:
+
+- timestep: the dam break with every time-step limit scaled by a multiple (policy.py), per
+  integrator; the result is the largest multiple up to which every run is clean;
+- resize: random resizes of a tank, walls at 5 m/s: shrinks to the minimum, growth, extreme
+  aspect ratios (clamped by the core to the smallest allowed size), thousands of steps;
+- impact: a block dropped 2 m onto a thin film on the floor, and a block thrown at 10 m/s into
+  a wall;
+- range: sound-speed factor, viscosities and near pressure at the ends of their allowed ranges;
+- soak: a sloshing tank (tilted free surface, free decay) for >= 100 000 steps (full mode);
+- guard: a corrupted acceleration must be caught by SimulationDiverged, named, and the last good
+  positions/velocities kept.
+Scales: FULL and QUICK for the command, TEST for the test suite (seconds per case).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from sph_ros.core import SimConfig, Simulation
+from sph_ros.core.config import SOLVERS, field_spec
+
+from . import machine, policy, report
+from .measure import RunRecord, run, solver_available
+from .progress import Progress
+
+
+@dataclass(frozen=True)
+class Scale:
+    dx: float
+    sweep_duration: float     # dam break per time-step multiple [s]
+    resize_duration: float
+    impact_duration: float
+    range_duration: float
+    soak_steps: int
+    multiples: tuple = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)   # 8 x 0.25 = 2.0, the CFL maximum
+    impact_dx: float | None = None   # the blocks need more particles than the coarsest dx gives
+    max_wall_s: float = 3600.0       # per case: a case slower than this fails as "stopped"
+
+
+FULL = Scale(dx=0.04, sweep_duration=1.5, resize_duration=6.0, impact_duration=1.2,
+             range_duration=0.5, soak_steps=100_000)
+QUICK = Scale(dx=0.05, sweep_duration=1.0, resize_duration=2.0, impact_duration=1.0,
+              range_duration=0.25, soak_steps=20_000, max_wall_s=120.0)
+TEST = Scale(dx=0.1, sweep_duration=0.3, resize_duration=0.6, impact_duration=0.9,
+             range_duration=0.15, soak_steps=2_000, multiples=(1.0, 2.0), impact_dx=0.05,
+             max_wall_s=60.0)
+
+DENSITY_BOUND = 0.10   # 10x the ~1 % a weakly compressible liquid is designed for
+# A liquid stopped at speed v compresses by about v / c0 (water hammer: the pressure rho0 c0 v
+# of the stopping front is c0^2 drho); impacts and moving walls may reach twice that.
+IMPACT_FACTOR = 2.0
+ENERGY_BOUND = 0.02    # mechanical energy may not grow by more than 2 % of the start
+
+
+@dataclass
+class Case:
+    name: str
+    group: str
+    build: Callable[[], Simulation]
+    duration: float | None = None
+    steps: int | None = None
+    chunk: float = 0.02
+    events: Callable[[Simulation], None] | None = None
+    density_bound: float | None = DENSITY_BOUND
+    energy_bound: float | None = ENERGY_BOUND
+    impact_speed: float | None = None   # sets the density bound from the water-hammer estimate
+    expect_divergence: bool = False
+    prepare: Callable[[Simulation], None] | None = None   # applied after build, before the run
+    meta: dict = field(default_factory=dict)
+    max_wall_s: float | None = None
+
+
+# ---- scenes that the core's scene list does not have --------------------------------------------
+def block(cfg: SimConfig, x0, y0, width, height, container, velocity=(0.0, 0.0),
+          surface: Callable | None = None) -> Simulation:
+    """A lattice block of liquid (optionally cut by a free surface y < surface(x)) with a
+    uniform initial velocity, in a container of its own."""
+    dx = cfg.dx
+    xs = x0 + (np.arange(int(round(width / dx))) + 0.5) * dx
+    ys = y0 + (np.arange(int(round(height / dx))) + 0.5) * dx
+    X, Y = (a.ravel() for a in np.meshgrid(xs, ys))
+    keep = Y < surface(X) if surface is not None else np.ones(X.shape, bool)
+    pos = np.column_stack([X[keep], Y[keep]])
+    return Simulation(cfg, pos, container, np.tile(np.asarray(velocity, float), (len(pos), 1)))
+
+
+def sloshing_tank(dx: float, solver: str, depth=0.6, width=2.0, height=1.5, tilt=0.2):
+    """A tank whose free surface starts tilted by +-tilt at the walls (first sloshing mode)."""
+    cfg = SimConfig(dx=dx, solver=solver, reference_height=depth + tilt)
+    return block(cfg, 0.0, 0.0, width, depth + tilt, (width, height),
+                 surface=lambda x: depth + tilt * (1.0 - 2.0 * x / width))
+
+
+class RandomResizes:
+    """Every `every` simulated seconds a new target from a seeded draw: the minimum, a wide-flat
+    or a tall-narrow extreme (the core clamps them to the smallest allowed area or side), growth
+    or a random size. Records what was asked and what the core made of it."""
+
+    KINDS = ("minimum", "wide", "tall", "grow", "random")
+
+    def __init__(self, seed: int, every: float):
+        self.rng = np.random.default_rng(seed)
+        self.every = every
+        self.next = 0.0
+        self.log: list[tuple] = []
+
+    def target(self, kind: str) -> tuple[float, float]:
+        # every draw is made on every call, so the sequence depends on the seed alone
+        r = self.rng.uniform
+        return {"minimum": (1e-3, 1e-3), "wide": (r(6.0, 10.0), 0.05), "tall": (0.05, r(5.0, 9.0)),
+                "grow": (r(4.0, 6.0), r(3.0, 5.0)), "random": (r(0.3, 5.0), r(0.3, 5.0))}[kind]
+
+    def __call__(self, sim: Simulation) -> None:
+        if sim.time + 1e-12 < self.next:
+            return
+        self.next = sim.time + self.every
+        kind = self.KINDS[self.rng.integers(len(self.KINDS))]
+        res = sim.resize(*self.target(kind))
+        self.log.append((round(sim.time, 4), kind, round(res.width, 4), round(res.height, 4),
+                         res.clamped is not None))
+
+
+def corrupt_acceleration(sim: Simulation) -> None:
+    """From now on the non-pressure force pass leaves a NaN in one particle's acceleration, as a
+    broken force term would, in the middle of the next step of any solver. The guard must stop
+    that step, name the quantity, and restore the state from before the call."""
+    compute = sim.non_pressure_acceleration
+
+    def broken(acc, *args, **kwargs):
+        compute(acc, *args, **kwargs)
+        acc[acc.shape[0] // 2, 0] = np.nan
+
+    sim.non_pressure_acceleration = broken
+
+
+# ---- the cases ----------------------------------------------------------------------------
+def cases(scale: Scale, solver: str) -> list[Case]:
+    dx = scale.dx
+    idx = scale.impact_dx or dx
+    d = SimConfig()
+
+    def dam(**cfg):
+        return lambda: Simulation.from_scene("dam_break", dx=dx, solver=solver, **cfg)
+
+    out = []
+    for p in policy.sweep(scale.multiples):
+        out.append(Case(f"timestep: {p.name}", "timestep", dam(**p.config()),
+                        duration=scale.sweep_duration,
+                        meta={"integrator": p.integrator, "multiple": p.multiple}))
+    for speed in (d.wall_speed, 5.0):
+        resizes = RandomResizes(seed=4, every=0.2)
+        out.append(Case(f"resize: random, walls at {speed:g} m/s", "resize",
+                        lambda speed=speed: Simulation.from_scene(
+                            "tank", dx=dx, solver=solver, wall_speed=speed, depth=1.0, width=2.0,
+                            height=1.5),
+                        duration=scale.resize_duration, chunk=0.01, events=resizes,
+                        energy_bound=None, impact_speed=speed, meta={"resizes": resizes.log}))
+    out.append(Case("impact: 0.6 m block dropped 2 m onto the floor", "impact",
+                    lambda: Simulation.from_scene("drop", dx=idx, solver=solver,
+                                                  pool_depth=max(2 * idx, 0.1), block_width=0.6,
+                                                  block_height=0.6, drop_height=2.0),
+                    duration=scale.impact_duration, impact_speed=math.sqrt(2 * d.gravity * 2.0)))
+    v = 10.0   # c0 from the impact speed: reference height v^2 / 2g
+    out.append(Case("impact: 0.5 m block thrown at 10 m/s into a wall", "impact",
+                    lambda: block(SimConfig(dx=idx, solver=solver,
+                                            reference_height=v * v / (2 * d.gravity)),
+                                  0.3, 0.3, 0.5, 0.5, (2.5, 2.0), velocity=(v, 0.0)),
+                    duration=min(scale.impact_duration, 0.6), impact_speed=v))
+    ends = [("sound_speed_factor", "lo"), ("sound_speed_factor", "hi"), ("viscosity", "hi"),
+            ("artificial_viscosity", "lo"), ("artificial_viscosity", "hi"),
+            ("near_pressure", "hi")]
+    for name, end in ends:
+        lo, hi = field_spec(name).metadata["range"]
+        value = lo if end == "lo" else hi
+        # The softest liquid (c0 = the flow speed) compresses by design, by ~50 % under its own
+        # weight, and the elastic energy it releases is not in the mechanical energy: both are
+        # reported, not judged; nothing may still be lost.
+        soft = name == "sound_speed_factor" and end == "lo"
+        out.append(Case(f"range: {name} = {value:g} ({'min' if end == 'lo' else 'max'})",
+                        "range", dam(**{name: value}), duration=scale.range_duration,
+                        density_bound=None if soft else DENSITY_BOUND,
+                        energy_bound=None if soft else ENERGY_BOUND))
+    out.append(Case(f"soak: sloshing tank, {scale.soak_steps} steps", "soak",
+                    lambda: sloshing_tank(dx, solver), steps=scale.soak_steps, chunk=0.05))
+    out.append(Case("guard: NaN acceleration is caught", "guard", dam(), duration=0.05,
+                    expect_divergence=True, prepare=corrupt_acceleration))
+    for case in out:
+        case.max_wall_s = scale.max_wall_s
+    return out
+
+
+# ---- running and judging ------------------------------------------------------------------
+@dataclass
+class Outcome:
+    case: Case
+    record: RunRecord
+    why: list[str]                 # reasons it failed; empty = passed
+    density_bound: float | None
+    energy_bound: float | None
+    sim: Simulation                # the state after the run, for tests to look at
+
+    @property
+    def passed(self) -> bool:
+        return not self.why
+
+
+def run_case(case: Case, progress: bool = True) -> Outcome:
+    sim = case.build()
+    before = (sim.positions, sim.velocities)
+    if case.prepare is not None:
+        case.prepare(sim)
+    rec = run(sim, case.name, duration=case.duration, steps=case.steps, chunk=case.chunk,
+              events=case.events, progress=Progress(case.name, enabled=progress),
+              max_wall_s=case.max_wall_s)
+    if case.expect_divergence:
+        return Outcome(case, rec, _judge_guard(rec, sim, before), None, None, sim)
+    why = list(rec.lost)
+    bound = density_bound(case, sim)
+    walls = rec.density_error_max_container or (math.nan, math.nan)
+    if bound is not None and rec.density_error_max > bound:
+        why.append(f"max density error {rec.density_error_max:.1%} > {bound:.0%} at "
+                   f"t = {rec.density_error_max_time:.3f} s, walls {walls[0]:g} x {walls[1]:g} m"
+                   f" (max speed {rec.speed_max:.1f} m/s, c0 = {sim.config.c0:.0f} m/s)")
+    if case.energy_bound is not None and rec.energy_gain > case.energy_bound:
+        why.append(f"energy gain {rec.energy_gain:+.1%} > {case.energy_bound:.0%}")
+    return Outcome(case, rec, why, bound, case.energy_bound, sim)
+
+
+def density_bound(case: Case, sim: Simulation) -> float | None:
+    if case.density_bound is None:
+        return None
+    if case.impact_speed is None:
+        return case.density_bound
+    return max(case.density_bound, IMPACT_FACTOR * case.impact_speed / sim.config.c0)
+
+
+def _judge_guard(rec: RunRecord, sim: Simulation, before) -> list[str]:
+    if rec.silent_nan:
+        return ["NaN spread without SimulationDiverged"]
+    if rec.diverged is None:
+        return [rec.error or "no SimulationDiverged raised"]
+    why = []
+    if not (np.array_equal(sim.positions, before[0]) and np.array_equal(sim.velocities, before[1])):
+        why.append("positions/velocities not restored to the last good state")
+    return why
+
+
+def timestep_limits(rows: list[dict]) -> list[dict]:
+    """Per solver and integrator: the largest multiple up to which every sweep run passed."""
+    out = []
+    sweeps = sorted({(r["solver"], r["integrator"]) for r in rows if r["group"] == "timestep"})
+    for solver, integ in sweeps:
+        sweep = sorted((r for r in rows if r["group"] == "timestep" and r["solver"] == solver
+                        and r["integrator"] == integ), key=lambda r: r["multiple"])
+        clean = 0.0
+        for r in sweep:
+            if not r["passed"]:
+                break
+            clean = r["multiple"]
+        first_fail = next((r for r in sweep if not r["passed"]), None)
+        out.append({"solver": solver, "integrator": integ, "largest_clean_multiple": clean,
+                    "tried_up_to": sweep[-1]["multiple"],
+                    "first_failure": f"x{first_fail['multiple']:g}: {first_fail['why']}"
+                    if first_fail else "none"})
+    return out
+
+
+COLUMNS = [("solver", "solver", ""), ("case", "case", ""), ("particles", "particles", "d"),
+           ("steps", "steps", "d"), ("sim s", "sim_time", ".3g"), ("wall s", "wall_s", ".1f"),
+           ("NaN", "nan_count", "d"), ("outside", "outside_max", "d"),
+           ("max density error", "density_error_max", ".2%"),
+           ("density bound", "density_bound", ".0%"), ("max speed [m/s]", "speed_max", ".1f"),
+           ("energy drift", "energy_drift", "+.2%"), ("energy gain", "energy_gain", "+.2%"),
+           ("energy bound", "energy_bound", ".0%"),
+           ("wall clamps", "wall_corrections", "d"), ("result", "result", ""),
+           ("why / details", "why", "")]
+
+
+def row(o: Outcome, solver: str) -> dict:
+    rec = o.record
+    details = o.why or ([rec.diverged["message"]] if rec.diverged else [])
+    return {"solver": solver, "case": o.case.name, "group": o.case.group, **o.case.meta,
+            "particles": rec.n_start, "steps": rec.steps, "sim_time": rec.sim_time,
+            "wall_s": rec.wall_s, "nan_count": rec.nan_count, "outside_max": rec.outside_max,
+            "density_error_max": rec.density_error_max, "density_bound": o.density_bound,
+            "speed_max": rec.speed_max, "energy_drift": rec.energy_drift,
+            "energy_gain": rec.energy_gain, "energy_bound": o.energy_bound,
+            "wall_corrections": rec.wall_corrections, "passed": o.passed,
+            "result": "PASS" if o.passed else "FAIL", "why": "; ".join(details),
+            "record": rec.as_dict()}
+
+
+def main(quick: bool, out: Path, only: list[str] | None = None) -> int:
+    scale = QUICK if quick else FULL
+    info = machine.describe()
+    rows, skipped = [], []
+    for solver in SOLVERS:
+        reason = solver_available(solver)
+        if reason:
+            skipped.append({"solver": solver, "reason": reason})
+            continue
+        for case in cases(scale, solver):
+            if only and not any(case.name.startswith(p) for p in only):
+                continue
+            rows.append(row(run_case(case), solver))
+            r = rows[-1]
+            Progress(case.name).done(f"{r['result']} ({r['steps']} steps, {r['wall_s']:.1f} s)"
+                                     + (f": {r['why']}" if not r["passed"] else ""))
+    info["load_average_end"] = machine.load_average()
+    limits = timestep_limits(rows) if any(r["group"] == "timestep" for r in rows) else []
+    failed = [r for r in rows if not r["passed"]]
+    md = [f"## Stress ({'quick' if quick else 'full'}, dx = {scale.dx:g} m)", "",
+          f"Machine: {machine.summary(info)}", "",
+          f"Pass = nothing lost (no divergence, NaN, particle outside, particle count change); "
+          f"plus, where set, max density error <= {DENSITY_BOUND:.0%} and energy gain <= "
+          f"{ENERGY_BOUND:.0%}. Checks after every chunk of 0.01-0.05 s simulated.", "",
+          report.table(rows, COLUMNS), ""]
+    if limits:
+        md += ["### Time-step limit (multiples of the default CFL, force and viscous numbers and "
+               "dt_max)", "",
+               report.table(limits, [("solver", "solver", ""), ("integrator", "integrator", ""),
+                                     ("largest clean multiple", "largest_clean_multiple", "g"),
+                                     ("tried up to", "tried_up_to", "g"),
+                                     ("first failure", "first_failure", "")]), ""]
+    md.append(f"{len(rows) - len(failed)} of {len(rows)} cases passed.")
+    for s in skipped:
+        md.append(f"Skipped solver `{s['solver']}`: {s['reason']}")
+    text = "\n".join(md)
+    report.write(out, "stress", text, {"machine": info, "scale": scale.__dict__, "cases": rows,
+                                       "timestep_limits": limits, "skipped": skipped})
+    print(text)
+    return 1 if failed else 0
