@@ -1,6 +1,5 @@
 """The simulation as physics: hydrostatics, containment, resize, dam break, divergence guard."""
 import math
-import warnings
 
 import numpy as np
 import pytest

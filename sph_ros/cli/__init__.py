@@ -1,27 +1,2 @@
-"""Command-line tools for people without the ros2 CLI: sph_resize, sph_listen, sph_demo.
-
-Each parses its own options after rclpy.utilities.remove_ros_args, so `--ros-args ...` still
-reaches rclpy (remapping, namespaces, parameters). The two helpers below are all they share.
-"""
-from __future__ import annotations
-
-import argparse
-import sys
-import time
-
-from rclpy.utilities import remove_ros_args
-
-
-def parse_options(parser: argparse.ArgumentParser, args) -> argparse.Namespace:
-    """The tool's own options from `args` (default sys.argv, program name first), without the
-    ROS arguments, which rclpy.init receives untouched."""
-    argv = sys.argv if args is None else list(args)
-    return parser.parse_args(remove_ros_args(argv)[1:])
-
-
-def spin_until(executor, done, timeout: float, poll: float = 0.05) -> bool:
-    """Spin until done() is true or `timeout` seconds pass; returns done()."""
-    end = time.monotonic() + timeout
-    while not done() and time.monotonic() < end:
-        executor.spin_once(timeout_sec=poll)
-    return done()
+"""Command-line tools: sph_run (no ROS), and sph_resize, sph_listen, sph_demo for people without
+the ros2 CLI (their shared ROS helpers are in rostools.py, so sph_run never imports rclpy)."""

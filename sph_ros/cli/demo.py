@@ -17,7 +17,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from sph_ros.bridge import qos
-from sph_ros.cli import parse_options
+from sph_ros.cli.rostools import parse_options
 from sph_ros.node import SphSim
 
 # (fraction of the run, width and height as fractions of the initial container)

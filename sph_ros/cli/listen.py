@@ -8,14 +8,12 @@ from __future__ import annotations
 import argparse
 import time
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 
 from sph_ros.bridge import qos
 from sph_ros.bridge.pointcloud import read_cloud
-from sph_ros.cli import parse_options
+from sph_ros.cli.rostools import parse_options, run_node_tool
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -91,13 +89,7 @@ def run(node: ParticleListener, executor, opts) -> int:
 
 def main(args=None) -> int:
     opts = parse_options(build_parser(), args)
-    try:
-        with rclpy.init(args=args), ParticleListener() as node, \
-                SingleThreadedExecutor() as executor:
-            executor.add_node(node)
-            return run(node, executor, opts)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+    return run_node_tool(ParticleListener, run, opts, args, interrupted=0)
 
 
 if __name__ == "__main__":

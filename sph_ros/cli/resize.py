@@ -12,10 +12,9 @@ import math
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PolygonStamped, Vector3
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
-from sph_ros.cli import parse_options, spin_until
+from sph_ros.cli.rostools import parse_options, run_node_tool, spin_until
 from sph_ros.bridge import qos
 
 
@@ -104,13 +103,7 @@ def run(node: ContainerResizer, executor, opts) -> int:
 
 def main(args=None) -> int:
     opts = parse_options(build_parser(), args)
-    try:
-        with rclpy.init(args=args), ContainerResizer() as node, \
-                SingleThreadedExecutor() as executor:
-            executor.add_node(node)
-            return run(node, executor, opts)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 130
+    return run_node_tool(ContainerResizer, run, opts, args, interrupted=130)
 
 
 if __name__ == "__main__":
