@@ -124,14 +124,15 @@ def health(sim: Simulation) -> tuple[int, int]:
 def run(sim: Simulation, label: str, *, duration: float | None = None, steps: int | None = None,
         chunk: float = 0.02, sample_times=(), observe: Callable[[Simulation], dict] | None = None,
         events: Callable[[Simulation], None] | None = None, progress: Progress | None = None,
-        max_wall_s: float | None = None) -> RunRecord:
+        max_wall_s: float | None = None, max_density_error: float | None = None) -> RunRecord:
     """Advance `sim` until `duration` simulated seconds or `steps` sub-steps (whichever first).
 
     `sample_times` (simulated seconds from now, ascending) are hit exactly and `observe(sim)` is
     recorded there (with the time); without them `observe` runs after every chunk. `events(sim)`
     runs before every chunk (e.g. a resize). Resize clamp warnings are expected here and muted.
     `max_wall_s` stops a run that costs more wall time than that (a solver far slower than
-    planned must not stall a whole benchmark); the record then says so.
+    planned must not stall a whole benchmark), `max_density_error` one that has blown up without
+    a NaN (continuing it only costs time); the record then says so in `stopped`.
     """
     if duration is None and steps is None:
         raise ValueError("run needs a duration or a step budget")
@@ -166,9 +167,13 @@ def run(sim: Simulation, label: str, *, duration: float | None = None, steps: in
                     rec.samples.append({"t": sim.time - t0, **observe(sim)})
                     if pending:
                         pending.pop(0)
+                where = f"at t = {sim.time - t0:.4g} s, step {sim.steps - s0}"
+                if max_density_error is not None and rec.density_error_max > max_density_error:
+                    rec.stopped = (f"stopped: blown up, density error {rec.density_error_max:.0%}"
+                                   f" > {max_density_error:.0%} {where}")
+                    break
                 if max_wall_s is not None and wall > max_wall_s and budget_left():
-                    rec.stopped = (f"stopped: wall budget {max_wall_s:g} s spent at "
-                                   f"t = {sim.time - t0:.4g} s, step {sim.steps - s0}")
+                    rec.stopped = f"stopped: wall budget {max_wall_s:g} s spent {where}"
                     break
                 if progress is not None:
                     frac = (sim.time - t0) / (t_end - t0) if duration else 0.0

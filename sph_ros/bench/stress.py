@@ -3,18 +3,21 @@
 "Lost" (measure.RunRecord.lost): a divergence, a NaN, a particle outside the container at any
 check, a change in particle count, or a crash. On top of that each case may bound the largest
 density error and the energy gain (max over the run of kinetic + potential energy, relative to
-the start); cases whose walls do work (resizes) have no energy bound. Groups:
+the start); cases whose walls do work (resizes) have no energy bound. The density bound is 10 %,
+or twice the water-hammer compression v / c0 where liquid is stopped at speed v (impacts, moving
+walls, the dam-break front at the far wall). A run compressed by more than 100 % has blown up
+and is stopped there. Groups:
 
 - timestep: the dam break with every time-step limit scaled by a multiple (policy.py), per
   integrator; the result is the largest multiple up to which every run is clean;
-- resize: random resizes of a tank, walls at 5 m/s: shrinks to the minimum, growth, extreme
-  aspect ratios (clamped by the core to the smallest allowed size), thousands of steps;
+- resize: random resizes of a tank, walls at 2 and 5 m/s: shrinks to the minimum, growth,
+  extreme aspect ratios (clamped by the core to the smallest allowed size), thousands of steps;
 - impact: a block dropped 2 m onto a thin film on the floor, and a block thrown at 10 m/s into
   a wall;
 - range: sound-speed factor, viscosities and near pressure at the ends of their allowed ranges;
 - soak: a sloshing tank (tilted free surface, free decay) for >= 100 000 steps (full mode);
-- guard: a corrupted acceleration must be caught by SimulationDiverged, named, and the last good
-  positions/velocities kept.
+- guard: a force pass that leaves a NaN mid-step must be caught by SimulationDiverged, named,
+  and the last good positions/velocities kept.
 Scales: FULL and QUICK for the command, TEST for the test suite (seconds per case).
 """
 from __future__ import annotations
@@ -26,7 +29,7 @@ from typing import Callable
 
 import numpy as np
 
-from sph_ros.core import SimConfig, Simulation
+from sph_ros.core import SimConfig, Simulation, scene_parameters
 from sph_ros.core.config import SOLVERS, field_spec
 
 from . import machine, policy, report
@@ -60,6 +63,7 @@ DENSITY_BOUND = 0.10   # 10x the ~1 % a weakly compressible liquid is designed f
 # of the stopping front is c0^2 drho); impacts and moving walls may reach twice that.
 IMPACT_FACTOR = 2.0
 ENERGY_BOUND = 0.02    # mechanical energy may not grow by more than 2 % of the start
+BLOWN_UP = 1.0         # a run compressed by 100 % has failed; it is stopped there
 
 
 @dataclass
@@ -152,10 +156,12 @@ def cases(scale: Scale, solver: str) -> list[Case]:
     def dam(**cfg):
         return lambda: Simulation.from_scene("dam_break", dx=dx, solver=solver, **cfg)
 
+    # The dam-break front hits the far wall at about Ritter's dry-bed front speed 2 sqrt(g H).
+    front = 2.0 * math.sqrt(d.gravity * scene_parameters("dam_break")["column_height"])
     out = []
     for p in policy.sweep(scale.multiples):
         out.append(Case(f"timestep: {p.name}", "timestep", dam(**p.config()),
-                        duration=scale.sweep_duration,
+                        duration=scale.sweep_duration, impact_speed=front,
                         meta={"integrator": p.integrator, "multiple": p.multiple}))
     for speed in (d.wall_speed, 5.0):
         resizes = RandomResizes(seed=4, every=0.2)
@@ -188,6 +194,7 @@ def cases(scale: Scale, solver: str) -> list[Case]:
         soft = name == "sound_speed_factor" and end == "lo"
         out.append(Case(f"range: {name} = {value:g} ({'min' if end == 'lo' else 'max'})",
                         "range", dam(**{name: value}), duration=scale.range_duration,
+                        impact_speed=front,
                         density_bound=None if soft else DENSITY_BOUND,
                         energy_bound=None if soft else ENERGY_BOUND))
     out.append(Case(f"soak: sloshing tank, {scale.soak_steps} steps", "soak",
@@ -221,7 +228,7 @@ def run_case(case: Case, progress: bool = True) -> Outcome:
         case.prepare(sim)
     rec = run(sim, case.name, duration=case.duration, steps=case.steps, chunk=case.chunk,
               events=case.events, progress=Progress(case.name, enabled=progress),
-              max_wall_s=case.max_wall_s)
+              max_wall_s=case.max_wall_s, max_density_error=BLOWN_UP)
     if case.expect_divergence:
         return Outcome(case, rec, _judge_guard(rec, sim, before), None, None, sim)
     why = list(rec.lost)
@@ -322,8 +329,10 @@ def main(quick: bool, out: Path, only: list[str] | None = None) -> int:
     md = [f"## Stress ({'quick' if quick else 'full'}, dx = {scale.dx:g} m)", "",
           f"Machine: {machine.summary(info)}", "",
           f"Pass = nothing lost (no divergence, NaN, particle outside, particle count change); "
-          f"plus, where set, max density error <= {DENSITY_BOUND:.0%} and energy gain <= "
-          f"{ENERGY_BOUND:.0%}. Checks after every chunk of 0.01-0.05 s simulated.", "",
+          f"plus, where set, max density error <= its bound ({DENSITY_BOUND:.0%}, or "
+          f"{IMPACT_FACTOR:g} v/c0 where liquid is stopped at speed v) and energy gain <= "
+          f"{ENERGY_BOUND:.0%}. Checks after every chunk of 0.01-0.05 s simulated; a run "
+          f"compressed by more than {BLOWN_UP:.0%} is stopped.", "",
           report.table(rows, COLUMNS), ""]
     if limits:
         md += ["### Time-step limit (multiples of the default CFL, force and viscous numbers and "
