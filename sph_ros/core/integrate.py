@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from .numba_config import JIT
@@ -88,8 +87,3 @@ def max_norm2(a):
     for i in range(a.shape[0]):
         m = max(m, a[i, 0] * a[i, 0] + a[i, 1] * a[i, 1])
     return m
-
-
-def gather(order: np.ndarray, *arrays: np.ndarray):
-    """Reorder particle arrays into the neighbour grid's cell order (new copies)."""
-    return tuple(a[order] for a in arrays)
