@@ -24,7 +24,7 @@ from .kernels import KERNEL_PAIRS, NEAR_KERNEL, kernel_w, lattice_sum
 from .neighbours import NeighbourList
 from .particles import Particles
 from .pressure_force import pressure_acceleration
-from .viscosity import artificial_viscosity, laminar_viscosity
+from .viscosity import laminar_viscosity
 from .walls import Container, Ghosts, allowed_size, copy_to_ghosts, pressure_to_ghosts
 
 # Fields that change the particle set, the kernel tables or the solver: applied by rebuilding.
@@ -287,18 +287,16 @@ class Simulation:
                               self.grid.count, cfg.mass, self._gradient_kernel, cfg.support, cfg.h,
                               alpha, cfg.c0, acc)
 
-    def non_pressure_acceleration(self, acc: np.ndarray, with_artificial_viscosity: bool = True,
-                                  with_near_pressure: bool = True) -> None:
+    def non_pressure_acceleration(self, acc: np.ndarray, with_near_pressure: bool = True) -> None:
         """acc = gravity + each enabled non-pressure term, in a fixed order. Terms that are off are
-        not called, so a scene pays nothing for them. A solver that fuses the artificial viscosity
-        into its pressure pass, or does not use near-pressure (DFSPH), switches them off here."""
+        not called, so a scene pays nothing for them. Artificial viscosity is not here: it rides
+        in the pressure pair loop (pressure_acceleration). A solver that does not use
+        near-pressure (DFSPH) switches it off."""
         P, cfg = self.particles, self.config
         nbr, cnt = self.grid.nbr, self.grid.count
         set_gravity(acc, cfg.gravity)
         args = (self.all_pos, self.all_vel, self.all_rho, P.n, nbr, cnt, cfg.mass,
                 self._gradient_kernel, cfg.support, cfg.h)
-        if with_artificial_viscosity and cfg.artificial_viscosity > 0.0:
-            artificial_viscosity(*args, cfg.artificial_viscosity, cfg.c0, acc)
         if cfg.viscosity > 0.0:
             laminar_viscosity(*args, cfg.viscosity, acc)
         if with_near_pressure and cfg.near_pressure > 0.0:

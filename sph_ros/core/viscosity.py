@@ -1,8 +1,8 @@
 """Viscosity passes, each a symmetric pair force called only when its coefficient is non-zero.
 Arrays are the combined fluid + wall-image arrays; wall images carry the wall's velocity.
 
-- Monaghan (1992) artificial viscosity (WCSPH adds Pi_ij inside its pressure pass instead of
-  calling this separate pass): for approaching pairs (v_ij . r_ij < 0)
+- Monaghan (1992) artificial viscosity, added as Pi_ij inside the pressure pair loop
+  (pressure_force.py) by both solvers: for approaching pairs (v_ij . r_ij < 0)
       mu_ij = h v_ij.r_ij / (r^2 + 0.01 h^2),  Pi_ij = -alpha c0 mu_ij / rho_avg,
       a_i  -= sum_j m Pi_ij grad W_ij
 - laminar viscosity for a physical kinematic viscosity nu, in the Monaghan (2005) form of the
@@ -24,28 +24,6 @@ def monaghan_pi(vr, r2, rho_i, rho_j, h, eps, alpha, c0):
     """Pi_ij for an approaching pair (vr = v_ij . r_ij < 0); symmetric in i and j."""
     mu = h * vr / (r2 + eps)
     return -alpha * c0 * mu / (0.5 * (rho_i + rho_j))
-
-
-@njit(parallel=True, **JIT)
-def artificial_viscosity(pos, vel, rho, n, nbr, count, mass, kid, R, h, alpha, c0, acc):
-    eps = 0.01 * h * h
-    for i in prange(n):
-        xi, yi = pos[i, 0], pos[i, 1]
-        ax = 0.0
-        ay = 0.0
-        for k in range(count[i]):
-            j = nbr[i, k]
-            dx = xi - pos[j, 0]
-            dy = yi - pos[j, 1]
-            vr = (vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy
-            if vr < 0.0:
-                r2 = dx * dx + dy * dy
-                r = math.sqrt(r2)
-                c = -mass * monaghan_pi(vr, r2, rho[i], rho[j], h, eps, alpha, c0) * kernel_dw(kid, r, R) / r
-                ax += c * dx
-                ay += c * dy
-        acc[i, 0] += ax
-        acc[i, 1] += ay
 
 
 @njit(parallel=True, **JIT)

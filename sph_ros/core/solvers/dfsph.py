@@ -357,8 +357,7 @@ class DFSPH:
             return
         # artificial viscosity is added in step(), fused with the warm-start pressure pass;
         # near-pressure is not applied by this solver (see the module docstring)
-        sim.non_pressure_acceleration(sim.particles.acc, with_artificial_viscosity=False,
-                                      with_near_pressure=False)
+        sim.non_pressure_acceleration(sim.particles.acc, with_near_pressure=False)
         self._np_token = token
 
     def _maybe_warn(self) -> None:

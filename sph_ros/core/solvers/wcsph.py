@@ -35,7 +35,7 @@ class WCSPH:
         cfg, P = sim.config, sim.particles
         sim.compute_density()
         self._eos(P.rho, cfg.rest_density, cfg.c0, cfg.clamp_negative_pressure, P.p)
-        sim.non_pressure_acceleration(P.acc, with_artificial_viscosity=False)
+        sim.non_pressure_acceleration(P.acc)
         # the artificial viscosity rides in the pressure pair loop: one traversal, not two
         sim.pressure_acceleration(sim.with_ghosts(P.p, hydrostatic=True), P.acc,
                                   artificial_viscosity=True)
