@@ -1,7 +1,7 @@
 """Density by the SPH interpolation sum, near-density, and the equations of state.
 
     rho_i = (m W(0) + sum_j m W(r_ij)) / S                 (self term and wall images included)
-    rho_near_i = sum_j m W_near(r_ij)                      (Clavet et al. 2005)
+    rho_near_i = m (W_near(0) + sum_j W_near(r_ij))         (Clavet et al. 2005)
 
 S is the kernel's sum over a perfect lattice (sum dx^2 W, e.g. 1.0023 for poly6 at h = 1.5 dx),
 so a liquid at rest reads exactly rho0 instead of a kernel-dependent offset that the equation
@@ -16,36 +16,30 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .kernels import kernel_w
+from .kernels import kernel_w, per_kernel
 from .numba_config import JIT
 
 
-@njit(parallel=True, **JIT)
-def density_pass(pos, n, nbr, count, mass, kid, R, lattice, rho):
-    scale = mass / lattice
-    for i in prange(n):
-        xi, yi = pos[i, 0], pos[i, 1]
-        s = kernel_w(kid, 0.0, R)
-        for k in range(count[i]):
-            j = nbr[i, k]
-            dx = xi - pos[j, 0]
-            dy = yi - pos[j, 1]
-            s += kernel_w(kid, math.sqrt(dx * dx + dy * dy), R)
-        rho[i] = scale * s
+def _density_pass(kid):
+    """rho_i = (m / lattice) (W(0) + sum_j W(r_ij)): the density sum (lattice = S) or, with the
+    near kernel and lattice = 1, the near-density (Clavet et al. 2005: large only where
+    particles cluster)."""
+    @njit(parallel=True, **JIT)
+    def density_pass(pos, n, nbr, count, mass, R, lattice, rho):
+        scale = mass / lattice
+        for i in prange(n):
+            xi, yi = pos[i, 0], pos[i, 1]
+            s = kernel_w(kid, 0.0, R)
+            for k in range(count[i]):
+                j = nbr[i, k]
+                dx = xi - pos[j, 0]
+                dy = yi - pos[j, 1]
+                s += kernel_w(kid, math.sqrt(dx * dx + dy * dy), R)
+            rho[i] = scale * s
+    return density_pass
 
 
-@njit(parallel=True, **JIT)
-def near_density_pass(pos, n, nbr, count, mass, kid, R, rho_near):
-    """Near-density with a sharp kernel: large only where particles cluster."""
-    for i in prange(n):
-        xi, yi = pos[i, 0], pos[i, 1]
-        s = 0.0
-        for k in range(count[i]):
-            j = nbr[i, k]
-            dx = xi - pos[j, 0]
-            dy = yi - pos[j, 1]
-            s += kernel_w(kid, math.sqrt(dx * dx + dy * dy), R)
-        rho_near[i] = mass * s
+density_pass = per_kernel(_density_pass)
 
 
 @njit(**JIT)
@@ -68,7 +62,8 @@ def pressure_tait(rho, rho0, c0, clamp, p):
 
 @njit(**JIT)
 def near_pressure(rho_near, rest, k_near, p_near):
-    """Near-pressure from the near-density excess over its lattice rest value, so a liquid at rest
+    """Near-pressure from the near-density excess over its lattice rest value (self term
+    included in both), so a liquid at rest
     feels none and only clustering (particles closer than the rest spacing) is pushed apart."""
     for i in range(rho_near.shape[0]):
         p_near[i] = k_near * max(rho_near[i] - rest, 0.0)

@@ -49,43 +49,49 @@ import math
 
 from numba import njit, prange
 
-from .kernels import kernel_dw, kernel_w
+from .kernels import kernel_dw_r, kernel_w, per_kernel
 from .numba_config import JIT
 
 
-@njit(parallel=True, **JIT)
-def dfsph_factor(pos, n, nbr, count, mass, m_rho, kid, R, grad, beta, rho_c):
-    """grad[i, k] = g_ij of the k-th neighbour (a table the solves reuse, so their iterations
-    evaluate no kernel) and the DFSPH factor beta_i (0 for a particle without neighbours).
-    With a non-empty rho_c, also the density sum of this same kernel, rho_c_i =
-    m_rho (W(0) + sum_j W_ij): the density whose time derivative the continuity sums are
-    (needed when the simulation's density kernel is another one, poly6 with spiky)."""
-    dens = rho_c.shape[0] > 0
-    for i in prange(n):
-        xi, yi = pos[i, 0], pos[i, 1]
-        sx = 0.0
-        sy = 0.0
-        s2 = 0.0
-        sw = kernel_w(kid, 0.0, R)
-        for k in range(count[i]):
-            j = nbr[i, k]
-            dx = xi - pos[j, 0]
-            dy = yi - pos[j, 1]
-            r = math.sqrt(dx * dx + dy * dy)
-            c = kernel_dw(kid, r, R) / r if r > 0.0 else 0.0
+def _dfsph_factor(kid):
+    """The factor pass for kernel `kid` (see kernels.per_kernel)."""
+    @njit(parallel=True, **JIT)
+    def dfsph_factor(pos, n, nbr, count, mass, m_rho, R, grad, beta, rho_c):
+        """grad[i, k] = g_ij of the k-th neighbour (a table the solves reuse, so their iterations
+        evaluate no kernel) and the DFSPH factor beta_i (0 for a particle without neighbours).
+        With a non-empty rho_c, also the density sum of this same kernel, rho_c_i =
+        m_rho (W(0) + sum_j W_ij): the density whose time derivative the continuity sums are
+        (needed when the simulation's density kernel is another one, poly6 with spiky)."""
+        dens = rho_c.shape[0] > 0
+        for i in prange(n):
+            xi, yi = pos[i, 0], pos[i, 1]
+            sx = 0.0
+            sy = 0.0
+            s2 = 0.0
+            sw = kernel_w(kid, 0.0, R)
+            for k in range(count[i]):
+                j = nbr[i, k]
+                dx = xi - pos[j, 0]
+                dy = yi - pos[j, 1]
+                r = math.sqrt(dx * dx + dy * dy)
+                c = kernel_dw_r(kid, r, R)
+                if dens:
+                    sw += kernel_w(kid, r, R)
+                gx = c * dx
+                gy = c * dy
+                grad[i, k, 0] = gx
+                grad[i, k, 1] = gy
+                sx += gx
+                sy += gy
+                s2 += gx * gx + gy * gy
+            d = m_rho * mass * (sx * sx + sy * sy + s2)
+            beta[i] = 1.0 / d if d > 1e-300 else 0.0
             if dens:
-                sw += kernel_w(kid, r, R)
-            gx = c * dx
-            gy = c * dy
-            grad[i, k, 0] = gx
-            grad[i, k, 1] = gy
-            sx += gx
-            sy += gy
-            s2 += gx * gx + gy * gy
-        d = m_rho * mass * (sx * sx + sy * sy + s2)
-        beta[i] = 1.0 / d if d > 1e-300 else 0.0
-        if dens:
-            rho_c[i] = m_rho * sw
+                rho_c[i] = m_rho * sw
+    return dfsph_factor
+
+
+dfsph_factor = per_kernel(_dfsph_factor)
 
 
 @njit(**JIT)

@@ -19,36 +19,41 @@ from numba import njit, prange
 
 import numpy as np
 
-from .kernels import kernel_dw_r
+from .kernels import kernel_dw_r, per_kernel
 from .numba_config import JIT
 from .viscosity import monaghan_pi
 
 
-@njit(parallel=True, **JIT)
-def pressure_acceleration(pos, vel, rho, p, n, nbr, count, mass, kid, R, h, alpha, c0, acc):
-    """acc[:n] += pressure (+ artificial viscosity) acceleration; the caller pre-fills acc."""
-    eps = 0.01 * h * h
-    pr = np.empty(p.shape[0])      # p/rho^2 once per particle, not once per pair
-    for j in range(p.shape[0]):
-        pr[j] = p[j] / (rho[j] * rho[j])
-    for i in prange(n):
-        xi, yi = pos[i, 0], pos[i, 1]
-        ax = 0.0
-        ay = 0.0
-        for k in range(count[i]):
-            j = nbr[i, k]
-            dx = xi - pos[j, 0]
-            dy = yi - pos[j, 1]
-            r2 = dx * dx + dy * dy
-            r = math.sqrt(r2)
-            if r > 0.0:
+def _pressure_acceleration(kid):
+    """The pressure pair pass for gradient kernel `kid` (see kernels.per_kernel)."""
+    @njit(parallel=True, **JIT)
+    def pressure_acceleration(pos, vel, rho, p, n, nbr, count, mass, R, h, alpha, c0, acc):
+        """acc[:n] += pressure (+ artificial viscosity) acceleration; the caller pre-fills acc."""
+        eps = 0.01 * h * h
+        pr = np.empty(p.shape[0])      # p/rho^2 once per particle, not once per pair
+        for j in range(p.shape[0]):
+            pr[j] = p[j] / (rho[j] * rho[j])
+        for i in prange(n):
+            xi, yi = pos[i, 0], pos[i, 1]
+            ax = 0.0
+            ay = 0.0
+            for k in range(count[i]):
+                j = nbr[i, k]
+                dx = xi - pos[j, 0]
+                dy = yi - pos[j, 1]
+                r2 = dx * dx + dy * dy
+                # no r > 0 test: kernel_dw_r is finite at r = 0 and r_ij = 0 there
                 term = pr[i] + pr[j]
                 if alpha > 0.0:
                     vr = (vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy
                     # min(vr, 0): approaching pairs only, without a branch per pair
                     term += monaghan_pi(min(vr, 0.0), r2, rho[i], rho[j], h, eps, alpha, c0)
-                c = -mass * term * kernel_dw_r(kid, r, R)
+                c = -mass * term * kernel_dw_r(kid, math.sqrt(r2), R)
                 ax += c * dx
                 ay += c * dy
-        acc[i, 0] += ax
-        acc[i, 1] += ay
+            acc[i, 0] += ax
+            acc[i, 1] += ay
+    return pressure_acceleration
+
+
+pressure_acceleration = per_kernel(_pressure_acceleration)

@@ -18,9 +18,9 @@ import numpy as np
 
 from . import scenes as _scenes
 from .config import SimConfig, field_names
-from .density import density_pass, near_density_pass, near_pressure
+from .density import density_pass, near_pressure
 from .integrate import drift_and_clamp, point_interaction, set_gravity
-from .kernels import KERNEL_PAIRS, NEAR_KERNEL, kernel_w, lattice_sum
+from .kernels import KERNEL_PAIRS, NEAR_KERNEL, lattice_sum
 from .neighbours import NeighbourList
 from .particles import Particles
 from .pressure_force import pressure_acceleration
@@ -259,8 +259,8 @@ class Simulation:
     def compute_density(self) -> None:
         """rho of every particle by the SPH sum (images included); images get their source's."""
         P, cfg = self.particles, self.config
-        density_pass(self.all_pos, P.n, self.grid.nbr, self.grid.count, cfg.mass,
-                     self._density_kernel, cfg.support, self._lattice, self.all_rho)
+        density_pass[self._density_kernel](self.all_pos, P.n, self.grid.nbr, self.grid.count,
+                                           cfg.mass, cfg.support, self._lattice, self.all_rho)
         P.rho[:] = self.all_rho[:P.n]
         copy_to_ghosts(P.rho, P.n, self.ghosts.src, self.all_rho)
 
@@ -283,9 +283,9 @@ class Simulation:
         images; with artificial_viscosity the Monaghan term rides in the same pair loop."""
         P, cfg = self.particles, self.config
         alpha = cfg.artificial_viscosity if artificial_viscosity else 0.0
-        pressure_acceleration(self.all_pos, self.all_vel, self.all_rho, p_all, P.n, self.grid.nbr,
-                              self.grid.count, cfg.mass, self._gradient_kernel, cfg.support, cfg.h,
-                              alpha, cfg.c0, acc)
+        pressure_acceleration[self._gradient_kernel](
+            self.all_pos, self.all_vel, self.all_rho, p_all, P.n, self.grid.nbr, self.grid.count,
+            cfg.mass, cfg.support, cfg.h, alpha, cfg.c0, acc)
 
     def non_pressure_acceleration(self, acc: np.ndarray, with_near_pressure: bool = True) -> None:
         """acc = gravity + each enabled non-pressure term, in a fixed order. Terms that are off are
@@ -295,10 +295,10 @@ class Simulation:
         P, cfg = self.particles, self.config
         nbr, cnt = self.grid.nbr, self.grid.count
         set_gravity(acc, cfg.gravity)
-        args = (self.all_pos, self.all_vel, self.all_rho, P.n, nbr, cnt, cfg.mass,
-                self._gradient_kernel, cfg.support, cfg.h)
         if cfg.viscosity > 0.0:
-            laminar_viscosity(*args, cfg.viscosity, acc)
+            laminar_viscosity[self._gradient_kernel](self.all_pos, self.all_vel, self.all_rho, P.n,
+                                                     nbr, cnt, cfg.mass, cfg.support, cfg.h,
+                                                     cfg.viscosity, acc)
         if with_near_pressure and cfg.near_pressure > 0.0:
             self._near_pressure(acc)
         if self.interaction is not None:
@@ -310,16 +310,17 @@ class Simulation:
         n = P.n
         if self._near is None or self._near[0].shape[0] != n:
             R_over_dx = cfg.support / cfg.dx
-            rest = cfg.rest_density * (lattice_sum(NEAR_KERNEL, R_over_dx)
-                                       - kernel_w(NEAR_KERNEL, 0.0, R_over_dx))
+            rest = cfg.rest_density * lattice_sum(NEAR_KERNEL, R_over_dx)
             self._near = (np.empty(n), np.empty(n), rest)
         rho_near, p_near, rest = self._near
-        near_density_pass(self.all_pos, n, self.grid.nbr, self.grid.count, cfg.mass, NEAR_KERNEL,
-                          cfg.support, rho_near)
+        # the near-density is the density sum with the sharp kernel and no lattice scaling
+        density_pass[NEAR_KERNEL](self.all_pos, n, self.grid.nbr, self.grid.count, cfg.mass,
+                                  cfg.support, 1.0, rho_near)
         near_pressure(rho_near, rest, cfg.near_pressure * cfg.c0 ** 2, p_near)
-        pressure_acceleration(self.all_pos, self.all_vel, self.all_rho, self.with_ghosts(p_near), n,
-                              self.grid.nbr, self.grid.count, cfg.mass, NEAR_KERNEL, cfg.support,
-                              cfg.h, 0.0, cfg.c0, acc)
+        pressure_acceleration[NEAR_KERNEL](self.all_pos, self.all_vel, self.all_rho,
+                                           self.with_ghosts(p_near), n, self.grid.nbr,
+                                           self.grid.count, cfg.mass, cfg.support, cfg.h, 0.0,
+                                           cfg.c0, acc)
 
     def drift(self, dt: float) -> None:
         """Move the walls, then x += dt v with the wall clamp; checks positions are finite."""

@@ -15,7 +15,7 @@ import math
 
 from numba import njit, prange
 
-from .kernels import kernel_dw
+from .kernels import kernel_dw_r, per_kernel
 from .numba_config import JIT
 
 
@@ -26,23 +26,28 @@ def monaghan_pi(vr, r2, rho_i, rho_j, h, eps, alpha, c0):
     return -alpha * c0 * mu / (0.5 * (rho_i + rho_j))
 
 
-@njit(parallel=True, **JIT)
-def laminar_viscosity(pos, vel, rho, n, nbr, count, mass, kid, R, h, nu, acc):
-    eps = 0.01 * h * h
-    for i in prange(n):
-        xi, yi = pos[i, 0], pos[i, 1]
-        ax = 0.0
-        ay = 0.0
-        for k in range(count[i]):
-            j = nbr[i, k]
-            dx = xi - pos[j, 0]
-            dy = yi - pos[j, 1]
-            r2 = dx * dx + dy * dy
-            r = math.sqrt(r2)
-            if r > 0.0:
+def _laminar_viscosity(kid):
+    """The laminar viscosity pair pass for gradient kernel `kid` (see kernels.per_kernel)."""
+    @njit(parallel=True, **JIT)
+    def laminar_viscosity(pos, vel, rho, n, nbr, count, mass, R, h, nu, acc):
+        eps = 0.01 * h * h
+        for i in prange(n):
+            xi, yi = pos[i, 0], pos[i, 1]
+            ax = 0.0
+            ay = 0.0
+            for k in range(count[i]):
+                j = nbr[i, k]
+                dx = xi - pos[j, 0]
+                dy = yi - pos[j, 1]
+                r2 = dx * dx + dy * dy
                 vr = (vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy
-                c = mass / (0.5 * (rho[i] + rho[j])) * 8.0 * nu * vr / (r2 + eps) * kernel_dw(kid, r, R) / r
+                c = (mass / (0.5 * (rho[i] + rho[j])) * 8.0 * nu * vr / (r2 + eps)
+                     * kernel_dw_r(kid, math.sqrt(r2), R))
                 ax += c * dx
                 ay += c * dy
-        acc[i, 0] += ax
-        acc[i, 1] += ay
+            acc[i, 0] += ax
+            acc[i, 1] += ay
+    return laminar_viscosity
+
+
+laminar_viscosity = per_kernel(_laminar_viscosity)

@@ -343,8 +343,9 @@ class DFSPH:
         if self._beta.shape[0] != P.n:
             self._beta = np.empty(P.n)
             self._rho_c = np.empty(P.n) if self._own_density else _EMPTY
-        dfsph_factor(sim.all_pos, P.n, nbr, sim.grid.count, cfg.mass, self.m_rho,
-                     sim._gradient_kernel, cfg.support, self._grad, self._beta, self._rho_c)
+        dfsph_factor[sim._gradient_kernel](sim.all_pos, P.n, nbr, sim.grid.count, cfg.mass,
+                                           self.m_rho, cfg.support, self._grad, self._beta,
+                                           self._rho_c)
 
     def _nonpressure(self) -> None:
         """P.acc = non-pressure accelerations of the current state, computed once per step
