@@ -4,6 +4,7 @@ import pytest
 
 from naive import mirror_images, neighbour_sets
 from sph_ros.core.neighbours import NeighbourList
+from sph_ros.core import SimConfig, Simulation
 from sph_ros.core.walls import Ghosts
 
 
@@ -73,3 +74,44 @@ def test_ghosts_join_the_neighbour_list():
         d = np.linalg.norm(allp - allp[i], axis=1)
         expect = set(np.flatnonzero(d < R)) - {i}
         assert set(nl.nbr[i, :nl.count[i]].tolist()) == expect
+
+
+def test_verlet_list_holds_every_pair_and_image_between_rebuilds():
+    # Randomly packed particles with random velocities (neighbours move apart and together
+    # fast) and moving walls: after every step each pair within the kernel support, with the
+    # wall images naive.mirror_images says are needed, is in the kept list; and the list was
+    # really kept for many steps (34 of 80 when written), else the test would prove nothing.
+    rng = np.random.default_rng(4)
+    cfg = SimConfig(dx=0.04, reference_height=0.5, neighbour_skin=0.1)
+    pos = rng.uniform(0.0, 1.0, (300, 2)) * [1.0, 0.8]
+    sim = Simulation(cfg, pos, (1.0, 0.8), rng.normal(0.0, 0.2, (300, 2)))
+    sim.resize(0.8, 0.9)
+    R = cfg.support
+    kept = 0
+    for _ in range(80):
+        builds = sim.grid.builds
+        sim.step()
+        kept += sim.grid.builds == builds
+        P = sim.particles
+        W, H = sim.container
+        need, _, src = mirror_images(P.pos, P.vel, W, H, R, *sim.walls.velocity)
+        have = {(int(s), tuple(np.round(p, 9))) for s, p in zip(sim.ghosts.src, sim.ghosts.pos)}
+        assert {(int(s), tuple(np.round(p, 9))) for s, p in zip(src, need)} <= have
+        allp = sim.all_pos
+        for i in range(sim.n):
+            d = np.linalg.norm(allp - allp[i], axis=1)
+            assert set(np.flatnonzero(d < R)) - {i} <= set(sim.grid.nbr[i, :sim.grid.count[i]].tolist())
+    assert kept > 25
+
+
+def test_verlet_skin_changes_nothing_but_the_cost():
+    # The kernels vanish beyond the support, so a list with a skin gives the same motion as one
+    # rebuilt every step, up to the round-off of a different summation order.
+    runs = []
+    for skin in (0.0, 0.2):
+        sim = Simulation.from_scene("dam_break", dx=0.05, neighbour_skin=skin)
+        sim.advance(0.05)
+        runs.append((sim.positions, sim.grid.builds, sim.steps))
+    (p0, b0, s0), (p1, b1, s1) = runs
+    assert s0 == s1 and b0 == s0 + 1 and b1 < s1 / 3
+    np.testing.assert_allclose(p1, p0, rtol=0, atol=1e-9)

@@ -2,6 +2,9 @@
 
 - ms/step and particle-steps/s for a tank at rest (dx = 0.01 m, liquid twice as wide as deep,
   sized to hold N particles) from 1k to 256k particles, with the mean neighbour count;
+- the same for a flowing dam break (dx set for N particles, timed after 0.05 s of collapse),
+  because at rest the Verlet neighbour list is never rebuilt and would flatter the figure;
+  at 16k also with the skin off (the list rebuilt every step);
 - each optional term on and off at 16k particles (a term that is off must cost nothing);
 - JIT compile time, cold and with the cache warm (jit.py, in fresh processes);
 - the node's per-frame overhead (node_overhead.py) as a fraction of a frame's stepping.
@@ -26,6 +29,9 @@ from .progress import Progress
 DX = 0.01
 SIZES_FULL = (1000, 2000, 4000, 8000, 16000, 32000, 64000, 128000, 256000)
 SIZES_QUICK = (1000, 4000, 16000, 64000, 256000)
+FLOW_SIZES_FULL = (4000, 16000, 64000)
+FLOW_SIZES_QUICK = (16000,)
+FLOW_WARMUP = 0.05      # simulated seconds of collapse before timing [s]
 TERMS_N = 16000
 TARGET = 5e6            # particle-steps per second at 16k (issue 2)
 FRAME = 1.0 / 60.0      # the node's default frame period [s]
@@ -78,13 +84,28 @@ def time_steps(sim: Simulation, label: str, window_s: float, windows: int = 3) -
             "steps_per_window": k, "mean_neighbours": sim.grid.mean_neighbours, "note": ""}
 
 
-def scaling(solver: str, sizes, window_s: float) -> list[dict]:
+def dam_break(n: int, solver: str, **config) -> Simulation:
+    """The default 1 m x 2 m dam break with dx chosen to hold about n particles, collapsing."""
+    sim = Simulation.from_scene("dam_break", dx=math.sqrt(2.0 / n), solver=solver, **config)
+    sim.advance(FLOW_WARMUP)
+    return sim
+
+
+def scaling(solver: str, sizes, window_s: float, flow_sizes=()) -> list[dict]:
     rows = []
     prog = Progress(f"throughput {solver}", every=0.0)
-    for n in sizes:
-        sim = tank(n, solver)
-        rows.append({"solver": solver, "n": sim.n, **time_steps(sim, f"N={sim.n}", window_s)})
-        prog.done(f"N = {sim.n}: {rows[-1]['ms_per_step']:.2f} ms/step")
+    cases = [("tank at rest", n, {}) for n in sizes]
+    for n in flow_sizes:
+        cases.append(("dam break", n, {}))
+        if n == TERMS_N:
+            cases.append(("dam break, skin 0", n, {"neighbour_skin": 0.0}))
+    for scene, n, config in cases:
+        sim = (tank if scene == "tank at rest" else dam_break)(n, solver, **config)
+        t = time_steps(sim, f"{scene} N={sim.n}", window_s)
+        d = sim.diagnostics()
+        rows.append({"solver": solver, "scene": scene, "n": sim.n, **t,
+                     "builds_per_step": d["neighbour_builds"] / max(d["substeps"], 1)})
+        prog.done(f"{scene}, N = {sim.n}: {rows[-1]['ms_per_step']:.2f} ms/step")
     return rows
 
 
@@ -123,13 +144,14 @@ def _ratio(a, b):
     return a / b if a is not None and b else None
 
 
-SCALING_COLUMNS = [("solver", "solver", ""), ("particles", "n", "d"),
+SCALING_COLUMNS = [("solver", "solver", ""), ("scene", "scene", ""), ("particles", "n", "d"),
                    ("ms/step (median)", "ms_per_step", ".3f"),
                    ("ms/step (best)", "best_ms_per_step", ".3f"),
                    ("particle-steps/s (median)", "particle_steps_per_s", ".3g"),
                    ("particle-steps/s (best)", "best_particle_steps_per_s", ".3g"),
                    ("µs per particle-step", "us_per_particle_step", ".3f"),
-                   ("mean neighbours", "mean_neighbours", ".1f"),
+                   ("list entries / particle", "mean_neighbours", ".1f"),
+                   ("list builds / step", "builds_per_step", ".3f"),
                    ("solver iterations / step", "solver_iterations", ".1f"),
                    ("note", "note", "")]
 TERM_COLUMNS = [("solver", "solver", ""), ("terms (16k particles)", "term", ""),
@@ -156,6 +178,8 @@ def main(quick: bool, out: Path, max_n: int | None = None) -> int:
     sizes = SIZES_QUICK if quick else SIZES_FULL
     if max_n:
         sizes = tuple(n for n in sizes if n <= max_n) or (max_n,)
+    flow_sizes = tuple(n for n in (FLOW_SIZES_QUICK if quick else FLOW_SIZES_FULL)
+                       if n <= max(sizes))
     window = 0.3 if quick else 1.0
     result = {"scaling": [], "terms": [], "overhead": [], "jit": [], "skipped": []}
     for solver in SOLVERS:
@@ -166,7 +190,7 @@ def main(quick: bool, out: Path, max_n: int | None = None) -> int:
         print(f"  JIT {solver}: cold and warm processes ...", flush=True, file=sys.stderr)
         result["jit"] += [{"solver": solver, "cache": k, **v}
                           for k, v in jit.cold_and_warm(solver).items()]
-        result["scaling"] += scaling(solver, sizes, window)
+        result["scaling"] += scaling(solver, sizes, window, flow_sizes)
         result["terms"] += terms(solver, window)
         result["overhead"] += overhead(solver, window)
     for r in result["scaling"]:
@@ -175,14 +199,16 @@ def main(quick: bool, out: Path, max_n: int | None = None) -> int:
     at_16k = [r for r in result["scaling"] if abs(r["n"] - TERMS_N) < 0.05 * TERMS_N]
     md = [f"## Throughput ({'quick' if quick else 'full'})", "",
           f"Machine: {machine.summary(info)}", "",
-          f"Tank at rest, dx = {DX} m, default configuration (kernel {SimConfig().kernel}, "
-          f"artificial viscosity {SimConfig().artificial_viscosity:g}); median and best of 3 "
-          "timed windows after warm-up.", "",
+          f"Tank at rest (dx = {DX} m) and the dam break (dx = sqrt(2 m^2 / N), timed after "
+          f"{FLOW_WARMUP:g} s of collapse); default configuration (kernel {SimConfig().kernel}, "
+          f"artificial viscosity {SimConfig().artificial_viscosity:g}, neighbour skin "
+          f"{SimConfig().neighbour_skin:g} of the support); median and best of 3 timed windows "
+          "after warm-up. List entries include the skin; at rest the list is never rebuilt.", "",
           report.table(result["scaling"], SCALING_COLUMNS), ""]
     for r in at_16k:
         md.append(f"Target at 16k: {TARGET:.0e} particle-steps/s; measured "
                   f"{r['particle_steps_per_s']:.3g} (median), {r['best_particle_steps_per_s']:.3g}"
-                  f" (best) for {r['solver']}.")
+                  f" (best) for {r['solver']}, {r['scene']}.")
     md += ["", "### Optional terms", "", report.table(result["terms"], TERM_COLUMNS), "",
            "### JIT compile time (dam break, dx = 0.02 m, fresh processes)", "",
            report.table(result["jit"], JIT_COLUMNS), ""]

@@ -70,6 +70,10 @@ class SimConfig:
     max_container_size: float = _num(100.0, 0.1, 1e4, "m", "largest allowed container side")
     min_fill_ratio: float = _num(1.1, 1.0, 10.0, "1",
                                  "smallest container area as a multiple of the liquid's rest area")
+    neighbour_skin: float = _num(0.1, 0.0, 0.5, "1",
+                                 "Verlet skin of the neighbour list as a fraction of the kernel "
+                                 "support: the list is rebuilt only when particles or walls may "
+                                 "have closed it (0 = rebuild every step)")
     density_tolerance: float = _num(1e-3, 1e-6, 0.1, "1",
                                     "DFSPH: mean compression tolerance of the density solve",)
     divergence_tolerance: float = _num(1e-3, 1e-6, 1.0, "1",
@@ -90,6 +94,11 @@ class SimConfig:
     def support(self) -> float:
         """Kernel support radius 2h [m]; also the neighbour-grid cell size."""
         return 2.0 * self.h
+
+    @property
+    def list_radius(self) -> float:
+        """Neighbour-list radius: the support plus the Verlet skin [m]."""
+        return (1.0 + self.neighbour_skin) * self.support
 
     @property
     def mass(self) -> float:

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .kernels import kernel_w, per_kernel
+from .kernels import kernel_w, specialise
 from .numba_config import JIT
 
 
@@ -39,7 +39,7 @@ def _density_pass(kid):
     return density_pass
 
 
-density_pass = per_kernel(_density_pass)
+density_pass = specialise(_density_pass)
 
 
 @njit(**JIT)

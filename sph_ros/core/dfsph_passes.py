@@ -49,12 +49,12 @@ import math
 
 from numba import njit, prange
 
-from .kernels import kernel_dw_r, kernel_w, per_kernel
+from .kernels import kernel_dw_r, kernel_w, specialise
 from .numba_config import JIT
 
 
 def _dfsph_factor(kid):
-    """The factor pass for kernel `kid` (see kernels.per_kernel)."""
+    """The factor pass for kernel `kid` (see kernels.specialise)."""
     @njit(parallel=True, **JIT)
     def dfsph_factor(pos, n, nbr, count, mass, m_rho, R, grad, beta, rho_c):
         """grad[i, k] = g_ij of the k-th neighbour (a table the solves reuse, so their iterations
@@ -91,7 +91,7 @@ def _dfsph_factor(kid):
     return dfsph_factor
 
 
-dfsph_factor = per_kernel(_dfsph_factor)
+dfsph_factor = specialise(_dfsph_factor)
 
 
 @njit(**JIT)

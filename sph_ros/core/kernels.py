@@ -28,17 +28,19 @@ NEAR_KERNEL = SPIKY4
 
 # Every kernel is written branch-free: the support cut-off is a max(., 0) clamp instead of an
 # early return, so the pair loops that call them compile to straight-line code that LLVM can
-# vectorise (together with per_kernel below: the 16k density pass went 0.86 -> 0.37 ms).
+# vectorise (with `specialise` below, the 16k density pass went 0.86 -> 0.37 ms).
 
 
-class per_kernel:
-    """One compiled variant of a pair pass per kernel. `factory(kid)` defines and returns a
-    jitted pass that calls kernel_w/kernel_dw_r with `kid` as a closure constant, so numba
-    resolves the kernel at compile time instead of dispatching on it in every pair (the
-    dispatch kept the pair loops from vectorising: 2-3x slower). A closure over an int caches
-    like any other function; variants compile on first use.
+class specialise:
+    """Compiled variants of a pair pass, one per set of compile-time choices (the kernel id,
+    and for some passes whether a term is on). `factory(*key)` defines and returns a jitted
+    pass whose choices are closure constants, so numba resolves them at compile time instead
+    of branching on them in every pair: a runtime kernel id kept the pair loops from
+    vectorising (2-3x slower), and a runtime `if alpha > 0` in the pressure loop cost 45 %.
+    A closure over ints and bools caches like any other function; variants compile on first
+    use.
 
-        density_pass = per_kernel(_density_pass)   ...   density_pass[kid](args)
+        density_pass = specialise(_density_pass)   ...   density_pass[kid](args)
     """
 
     def __init__(self, factory):
@@ -46,10 +48,11 @@ class per_kernel:
         self._variants = {}
         self.__doc__ = factory.__doc__
 
-    def __getitem__(self, kid: int):
-        fn = self._variants.get(kid)
+    def __getitem__(self, key):
+        key = key if isinstance(key, tuple) else (key,)
+        fn = self._variants.get(key)
         if fn is None:
-            fn = self._variants[kid] = self._factory(int(kid))
+            fn = self._variants[key] = self._factory(*key)
         return fn
 
 

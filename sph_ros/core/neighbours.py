@@ -8,6 +8,14 @@ contiguous index ranges (one per grid row), which the list builder scans directl
 The result is a fixed-width neighbour list `nbr[i, :count[i]]` (self excluded) over the fluid
 and the wall ghosts (walls.py). Every pass (density, pressure, viscosity, ...) loops over it,
 so the passes read like the equations and walls need no code of their own in them.
+
+Verlet list: the list holds every pair within the support plus a skin, and is kept until a pair
+may have closed the skin (Verlet 1967; Allen & Tildesley ch. 5). Two particles approach each
+other by at most twice the largest displacement since the build, and a particle and a wall
+image by at most that plus twice the wall's travel, so the list stays complete while
+2 (max displacement + wall travel) < skin. The kernels are zero beyond the support, so the
+extra pairs add nothing but their cost. A weakly compressible step moves particles ~1 % of
+the support, so the list (the most expensive pass) is rebuilt every several steps.
 """
 from __future__ import annotations
 
@@ -72,12 +80,12 @@ def _counting_sort(keys, ncells):
 
 
 @njit(**JIT)
-def sort_by_cell(pos, cell):
-    """Bin points into cells of size >= `cell`. Returns (order, cell_start, geometry): order[k]
-    is the old index of the k-th point in cell order, cell_start[c]:cell_start[c+1] the sorted
-    range of cell c, geometry = (x0, y0, size, nx, ny)."""
-    n = pos.shape[0]
-    keys, nx, ny, x0, y0, size = _cell_keys(pos, cell, max(4 * n, 1024))
+def sort_by_cell(pos, cell, budget):
+    """Bin points into cells of size >= `cell`, at most max(4 budget, 1024) cells (memory stays
+    O(budget)). Returns (order, cell_start, geometry): order[k] is the old index of the k-th
+    point in cell order, cell_start[c]:cell_start[c+1] the sorted range of cell c,
+    geometry = (x0, y0, size, nx, ny)."""
+    keys, nx, ny, x0, y0, size = _cell_keys(pos, cell, max(4 * budget, 1024))
     order, cell_start = _counting_sort(keys, nx * ny)
     return order, cell_start, (x0, y0, size, nx, ny)
 
@@ -91,16 +99,17 @@ def _scan(i, xi, yi, gpos, cell_start, geometry, r2max, same, offset, nbr, k):
     cy = min(max(int(math.floor((yi - y0) * inv)), 0), ny - 1)
     c0 = max(cx - 1, 0)
     c1 = min(cx + 1, nx - 1)
-    width = nbr.shape[1]
+    last = nbr.shape[1] - 1
     for row in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
         # cells c0..c1 of one row are contiguous in cell order: one index range per row
         for j in range(cell_start[row * nx + c0], cell_start[row * nx + c1 + 1]):
             dx = xi - gpos[j, 0]
             dy = yi - gpos[j, 1]
-            if dx * dx + dy * dy < r2max and not (same and j == i):
-                if k < width:
-                    nbr[i, k] = offset + j
-                k += 1
+            inside = dx * dx + dy * dy < r2max and not (same and j == i)
+            # branch-free append: always write, advance only for a neighbour (in a disordered
+            # liquid the test is unpredictable; measured 4.9 -> 3.3 ms at 20k particles)
+            nbr[i, min(k, last)] = offset + j
+            k += inside
     return k
 
 
@@ -119,28 +128,60 @@ def _fill(pos, fstart, fgeo, gpos, gstart, ggeo, radius, nbr, count):
         count[i] = k
 
 
+@njit(**JIT)
+def max_displacement2(pos, ref):
+    """max_i |pos_i - ref_i|^2."""
+    m = 0.0
+    for i in range(pos.shape[0]):
+        dx = pos[i, 0] - ref[i, 0]
+        dy = pos[i, 1] - ref[i, 1]
+        m = max(m, dx * dx + dy * dy)
+    return m
+
+
 _NO_GHOSTS = (np.zeros((0, 2)), np.zeros(2, dtype=np.int64), (0.0, 0.0, 1.0, 1, 1))
 
 
 class NeighbourList:
     """Fixed-width neighbour list of the fluid particles: fluid neighbours first (indices < n),
-    then wall ghosts (indices n + g), so every pass indexes one combined array."""
+    then wall ghosts (indices n + g), so every pass indexes one combined array. It lists every
+    pair closer than `radius` (and some up to radius + skin: see the module docstring)."""
 
-    def __init__(self, radius: float, width: int = 48):
-        self.radius = float(radius)
+    def __init__(self, radius: float, width: int = 48, skin: float = 0.0):
+        self.skin = float(skin)
+        self.radius = float(radius) + self.skin
         self.width = int(width)
         self.nbr = np.zeros((0, self.width), dtype=np.int32)
         self.count = np.zeros(0, dtype=np.int32)
+        self.builds = 0
+        self._ref = None        # positions and container size at the last build
 
     def sort(self, pos: np.ndarray) -> np.ndarray:
         """Cell order of the fluid particles (the caller reorders every particle array)."""
-        order, self.cell_start, self.geometry = sort_by_cell(pos, self.radius)
+        order, self.cell_start, self.geometry = sort_by_cell(pos, self.radius, pos.shape[0])
         return order
 
-    def build(self, pos_sorted: np.ndarray, ghosts=None) -> None:
+    def still_valid(self, pos: np.ndarray, container) -> bool:
+        """Whether the last list still holds every pair within the support for these positions
+        (same particle order) and this container size."""
+        if self._ref is None or self.skin == 0.0 or self._ref[0].shape != pos.shape:
+            return False
+        ref, (W0, H0) = self._ref
+        W, H = container
+        moved = math.sqrt(max_displacement2(pos, ref)) + math.hypot(W - W0, H - H0)
+        return 2.0 * moved < self.skin
+
+    def invalidate(self) -> None:
+        """Force a rebuild on the next step (the particle order changed under the list)."""
+        self._ref = None
+
+    def build(self, pos_sorted: np.ndarray, ghosts=None, container=(0.0, 0.0)) -> None:
         """Neighbour list for the fluid, already in the order `sort` returned, and the ghosts
-        (sorted positions, cell_start, geometry) of walls.Ghosts."""
+        (sorted positions, cell_start, geometry) of walls.Ghosts; `container` is the (W, H)
+        the ghosts were mirrored in, which still_valid compares against."""
         n = pos_sorted.shape[0]
+        self.builds += 1
+        self._ref = (pos_sorted.copy(), tuple(container))
         gpos, gstart, ggeo = ghosts if ghosts is not None and ghosts[0].shape[0] else _NO_GHOSTS
         while True:
             if self.nbr.shape != (n, self.width):

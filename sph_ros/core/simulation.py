@@ -29,7 +29,7 @@ from .walls import Container, Ghosts, allowed_size, copy_to_ghosts, pressure_to_
 
 # Fields that change the particle set, the kernel tables or the solver: applied by rebuilding.
 REBUILD_FIELDS = frozenset({"dx", "smoothing_ratio", "rest_density", "solver", "kernel",
-                            "reference_height"})
+                            "reference_height", "neighbour_skin"})
 
 
 class SimulationDiverged(RuntimeError):
@@ -77,13 +77,14 @@ class Simulation:
         self._density_kernel, self._gradient_kernel = KERNEL_PAIRS[config.kernel]
         R = config.support
         self._lattice = lattice_sum(self._density_kernel, R / config.dx)
-        self.grid = NeighbourList(R)
+        self.grid = NeighbourList(R, skin=config.list_radius - R)
         self.ghosts = Ghosts()
         self.all_rho = np.empty(0)
         self.interaction: Interaction | None = None
         self.time = 0.0
         self.steps = 0
-        self._last = {"dt": 0.0, "substeps": 0, "wall_corrections": 0, "step_ms": 0.0}
+        self._last = {"dt": 0.0, "substeps": 0, "wall_corrections": 0, "step_ms": 0.0,
+                      "neighbour_builds": 0}
         self._corrections = 0
         self._near = None
         self.solver = _make_solver(config.solver, self)
@@ -150,9 +151,9 @@ class Simulation:
 
     @property
     def min_side(self) -> float:
-        """Smallest container side: two kernel supports, so a particle never sees both opposite
-        walls' full half-planes."""
-        return 2.0 * self.config.support
+        """Smallest container side: two neighbour-list radii (support + skin), so no particle is
+        near both opposite walls and needs two images across one axis."""
+        return 2.0 * self.config.list_radius
 
     def set_interaction(self, x: float, y: float, radius: float, strength: float) -> None:
         vals = dict(x=x, y=y, radius=radius, strength=strength)
@@ -213,6 +214,7 @@ class Simulation:
     def _run(self, body, nsteps, count=None):
         snap = self._snapshot()
         self._corrections = 0
+        builds = self.grid.builds
         t0 = _time.perf_counter()
         try:
             body()
@@ -222,7 +224,8 @@ class Simulation:
         k = nsteps if nsteps is not None else count[0]
         ms = (_time.perf_counter() - t0) * 1e3
         self._last = {"dt": self._last_dt, "substeps": k, "wall_corrections": self._corrections,
-                      "step_ms": ms / k if k else 0.0}
+                      "step_ms": ms / k if k else 0.0,
+                      "neighbour_builds": self.grid.builds - builds}
 
     def _substep(self, dt: float) -> None:
         self.solver.step(dt)
@@ -239,19 +242,24 @@ class Simulation:
     def _restore(self, snap) -> None:
         parts, self.time, self.steps, size, self.walls.velocity, solver_state = snap
         self.particles.restore(parts)
+        self.grid.invalidate()           # the restored arrays are in an older particle order
         self.walls.width, self.walls.height = size
         self.solver.restore(solver_state)
 
     # ---- shared passes used by the solvers ------------------------------------------------------
     def update_neighbours(self) -> None:
-        """Counting-sort the particles into cell order, mirror the wall images and build the
-        neighbour list; refreshes the combined fluid + ghost position and velocity arrays."""
+        """While the Verlet list still holds (neighbours.py), move the wall images with their
+        particles; else counting-sort the particles into cell order, mirror the images and
+        rebuild the list. Either way refreshes the combined fluid + image arrays."""
         P = self.particles
-        P.reorder(self.grid.sort(P.pos))
         W, H = self.walls.size
         vW, vH = self.walls.velocity
-        self.ghosts.build(P.pos, P.vel, W, H, vW, vH, self.config.support)
-        self.grid.build(P.pos, self.ghosts.grid)
+        if self.grid.still_valid(P.pos, (W, H)):
+            self.ghosts.refresh(P.pos, P.vel, W, H, vW, vH)
+        else:
+            P.reorder(self.grid.sort(P.pos))
+            self.ghosts.build(P.pos, P.vel, W, H, vW, vH, self.grid.radius)
+            self.grid.build(P.pos, self.ghosts.grid, (W, H))
         self.all_pos, self.all_vel = self.ghosts.all_pos, self.ghosts.all_vel
         if self.all_rho.shape[0] != self.all_pos.shape[0]:
             self.all_rho = np.empty(self.all_pos.shape[0])
@@ -283,7 +291,7 @@ class Simulation:
         images; with artificial_viscosity the Monaghan term rides in the same pair loop."""
         P, cfg = self.particles, self.config
         alpha = cfg.artificial_viscosity if artificial_viscosity else 0.0
-        pressure_acceleration[self._gradient_kernel](
+        pressure_acceleration[self._gradient_kernel, alpha > 0.0](
             self.all_pos, self.all_vel, self.all_rho, p_all, P.n, self.grid.nbr, self.grid.count,
             cfg.mass, cfg.support, cfg.h, alpha, cfg.c0, acc)
 
@@ -317,7 +325,7 @@ class Simulation:
         density_pass[NEAR_KERNEL](self.all_pos, n, self.grid.nbr, self.grid.count, cfg.mass,
                                   cfg.support, 1.0, rho_near)
         near_pressure(rho_near, rest, cfg.near_pressure * cfg.c0 ** 2, p_near)
-        pressure_acceleration[NEAR_KERNEL](self.all_pos, self.all_vel, self.all_rho,
+        pressure_acceleration[NEAR_KERNEL, False](self.all_pos, self.all_vel, self.all_rho,
                                            self.with_ghosts(p_near), n, self.grid.nbr,
                                            self.grid.count, cfg.mass, cfg.support, cfg.h, 0.0,
                                            cfg.c0, acc)
@@ -379,7 +387,8 @@ class Simulation:
             "wall_corrections": self._last["wall_corrections"],
             "container_width": W,
             "container_height": H,
-            "mean_neighbours": self.grid.mean_neighbours,
+            "mean_neighbours": self.grid.mean_neighbours,     # list entries, skin included
+            "neighbour_builds": self._last["neighbour_builds"],
         }
         d.update(self.solver.diagnostics())
         return d

@@ -15,24 +15,19 @@ import math
 
 from numba import njit, prange
 
-from .kernels import kernel_dw_r, per_kernel
+from .kernels import kernel_dw_r, specialise
 from .numba_config import JIT
 
 
-@njit(**JIT)
-def monaghan_pi(vr, r2, rho_i, rho_j, h, eps, alpha, c0):
-    """Pi_ij for an approaching pair (vr = v_ij . r_ij < 0); symmetric in i and j."""
-    mu = h * vr / (r2 + eps)
-    return -alpha * c0 * mu / (0.5 * (rho_i + rho_j))
-
-
 def _laminar_viscosity(kid):
-    """The laminar viscosity pair pass for gradient kernel `kid` (see kernels.per_kernel)."""
+    """The laminar viscosity pair pass for gradient kernel `kid` (see kernels.specialise)."""
     @njit(parallel=True, **JIT)
     def laminar_viscosity(pos, vel, rho, n, nbr, count, mass, R, h, nu, acc):
         eps = 0.01 * h * h
+        k_nu = 16.0 * nu * mass      # m / rho_avg * 8 nu = 16 nu m / (rho_i + rho_j)
         for i in prange(n):
             xi, yi = pos[i, 0], pos[i, 1]
+            vxi, vyi, ri = vel[i, 0], vel[i, 1], rho[i]
             ax = 0.0
             ay = 0.0
             for k in range(count[i]):
@@ -40,8 +35,9 @@ def _laminar_viscosity(kid):
                 dx = xi - pos[j, 0]
                 dy = yi - pos[j, 1]
                 r2 = dx * dx + dy * dy
-                vr = (vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy
-                c = (mass / (0.5 * (rho[i] + rho[j])) * 8.0 * nu * vr / (r2 + eps)
+                vr = (vxi - vel[j, 0]) * dx + (vyi - vel[j, 1]) * dy
+                # one division per pair (the loop vectorises; see pressure_force.py)
+                c = (k_nu * vr / ((r2 + eps) * (ri + rho[j]))
                      * kernel_dw_r(kid, math.sqrt(r2), R))
                 ax += c * dx
                 ay += c * dy
@@ -50,4 +46,4 @@ def _laminar_viscosity(kid):
     return laminar_viscosity
 
 
-laminar_viscosity = per_kernel(_laminar_viscosity)
+laminar_viscosity = specialise(_laminar_viscosity)

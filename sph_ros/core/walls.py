@@ -47,7 +47,8 @@ def _image_count(xs, ys):
 
 
 @njit(**JIT)
-def _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel, gsrc):
+def _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel):
+    """Row g of (gpos, gvel) = particle i reflected across the walls of code c."""
     x, y = pos[i, 0], pos[i, 1]
     vx, vy = vel[i, 0], vel[i, 1]
     if c & LEFT:
@@ -62,7 +63,6 @@ def _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel, gsrc):
     gpos[g, 1] = y
     gvel[g, 0] = vx
     gvel[g, 1] = vy
-    gsrc[g] = i
 
 
 @njit(**JIT)
@@ -70,7 +70,8 @@ def make_ghosts(pos, vel, W, H, vW, vH, R):
     """Mirror images of the particles within R of a wall: one per near wall plus the corner
     image across both; velocities reflected about the wall's velocity. Returns the combined
     fluid + ghost positions and velocities (ghosts after the fluid, in their own cell order),
-    each ghost's source particle, and the ghosts' cell_start and grid geometry."""
+    each ghost's source particle and reflection code, and the ghosts' cell_start and grid
+    geometry."""
     n = pos.shape[0]
     total = 0
     for i in range(n):
@@ -79,24 +80,41 @@ def make_ghosts(pos, vel, W, H, vW, vH, R):
     gpos = np.empty((total, 2))
     gvel = np.empty((total, 2))
     gsrc = np.empty(total, dtype=np.int64)
+    gcode = np.empty(total, dtype=np.int8)
     g = 0
     for i in range(n):
         xs, ys = _wall_sides(pos[i, 0], pos[i, 1], W, H, R)
         for c in (xs, ys, xs | ys if (xs and ys) else 0):
             if c:
-                _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel, gsrc)
+                _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel)
+                gsrc[g] = i
+                gcode[g] = c
                 g += 1
-    order, cell_start, geometry = sort_by_cell(gpos, R)
+    # the images line the whole container: a cell budget from their own (small) number would
+    # make the cells coarse and every fluid particle's image scan long (measured 2x the fill)
+    order, cell_start, geometry = sort_by_cell(gpos, R, n + total)
     all_pos = np.empty((n + total, 2))
     all_vel = np.empty((n + total, 2))
     all_pos[:n] = pos
     all_vel[:n] = vel
     src = np.empty(total, dtype=np.int64)
+    code = np.empty(total, dtype=np.int8)
     for k in range(total):
         all_pos[n + k] = gpos[order[k]]
         all_vel[n + k] = gvel[order[k]]
         src[k] = gsrc[order[k]]
-    return all_pos, all_vel, src, cell_start, geometry
+        code[k] = gcode[order[k]]
+    return all_pos, all_vel, src, code, cell_start, geometry
+
+
+@njit(**JIT)
+def refresh_ghosts(pos, vel, W, H, vW, vH, src, code, all_pos, all_vel):
+    """The same images at the particles' and walls' new positions (between list rebuilds)."""
+    n = pos.shape[0]
+    all_pos[:n] = pos
+    all_vel[:n] = vel
+    for k in range(src.shape[0]):
+        _put_image(src[k], n + k, code[k], pos, vel, W, H, vW, vH, all_pos, all_vel)
 
 
 @njit(**JIT)
@@ -116,21 +134,26 @@ def pressure_to_ghosts(p, pos, n, gsrc, gpos, rho0, g_acc, clamp, out):
 
 
 class Ghosts:
-    """Mirror particles of the current step (rebuilt after every drift)."""
+    """Mirror particles of the current step: built with the neighbour list (for the particles
+    within its radius of a wall), refreshed to the new positions in the steps between."""
 
     def __init__(self):
         self.src = np.zeros(0, dtype=np.int64)
+        self.code = np.zeros(0, dtype=np.int8)
 
     @property
     def n(self) -> int:
         return self.src.shape[0]
 
     def build(self, pos, vel, W, H, vW, vH, R) -> None:
-        (self.all_pos, self.all_vel, self.src, self.cell_start,
+        (self.all_pos, self.all_vel, self.src, self.code, self.cell_start,
          self.geometry) = make_ghosts(pos, vel, W, H, vW, vH, R)
         nf = pos.shape[0]
         self.pos = self.all_pos[nf:]
         self.vel = self.all_vel[nf:]
+
+    def refresh(self, pos, vel, W, H, vW, vH) -> None:
+        refresh_ghosts(pos, vel, W, H, vW, vH, self.src, self.code, self.all_pos, self.all_vel)
 
     @property
     def grid(self):

@@ -163,7 +163,7 @@ class DFSPH:
         lattice = lattice_sum(sim._gradient_kernel, cfg.support / cfg.dx) \
             if self._own_density else sim._lattice
         self.m_rho = cfg.mass / lattice
-        full = lattice_neighbours(cfg.support / cfg.dx)
+        full = lattice_neighbours(cfg.list_radius / cfg.dx)   # list entries, skin included
         self.min_neighbours = int(math.ceil(DEFICIENT_FRACTION * full))
         self._np_token = None
         if cfg.near_pressure > 0.0:
