@@ -330,7 +330,13 @@ def _size_text(size) -> str:
 def main(args=None):
     try:
         with rclpy.init(args=args), SphSim() as node:
-            rclpy.spin(node)
+            try:
+                rclpy.spin(node)
+            except _rclpy.RCLError:
+                # SIGTERM can shut the context down between two waits of the executor, which
+                # then fails to build its wait set (seen once in the process tests): a shutdown
+                if node.context.ok():
+                    raise
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
 

@@ -130,15 +130,21 @@ def test_moving_wall_pushes_the_liquid_through_the_solves():
                                 height=1.5, wall_speed=1.0)
     x_before = sim.positions[:, 0].max()
     sim.resize(1.2, 1.5)
+    pushing = []
     for _ in range(6):
+        moving = sim.walls.moving
         sim.advance(0.2)
         d = sim.diagnostics()
         assert d["density_error_mean"] < 2 * sim.config.density_tolerance
+        if moving:
+            pushing.append(d["wall_corrections"])
     assert sim.container[0] == pytest.approx(1.2)
     assert sim.positions[:, 0].max() <= 1.2 < x_before
     assert sim.positions[:, 1].max() > 0.5 + 0.1          # pushed liquid rose
-    # pushed by pressure, not by the clamp: hardly any particle needed correcting
-    assert d["wall_corrections"] <= 0.01 * sim.n
+    # pushed by pressure, not by the clamp: while the wall moved (0.8 s), hardly any particle
+    # needed correcting. (Afterwards the sloshing wave's run-up film, free-surface particles
+    # without pressure, touches the walls a few times per 0.2 s: that is the clamp's job.)
+    assert len(pushing) == 4 and max(pushing) <= 0.01 * sim.n
 
 
 def test_non_convergence_is_reported_and_throttled():

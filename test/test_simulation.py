@@ -107,6 +107,21 @@ def test_divergence_is_caught_and_the_last_good_state_kept():
     assert sim.time == 0.0 and np.array_equal(sim.velocities, vel) and np.array_equal(sim.positions, pos)
 
 
+def test_a_finite_blow_up_is_caught_by_the_density_guard():
+    # Every value finite, but the liquid packed into a third of its area: no real flow gets
+    # there, so the guard must stop it like a NaN, name it, and keep the last good state.
+    sim = Simulation.from_scene("tank", dx=0.05, guard_density_ratio=2.0)
+    sim.advance(0.01)
+    P = sim.particles
+    P.pos *= 0.55                      # about 3.3 x rho0 at the next density sum
+    before = (sim.positions, sim.velocities, sim.time, sim.steps)
+    with pytest.raises(SimulationDiverged, match="guard_density_ratio = 2") as err:
+        sim.advance(0.01)
+    assert err.value.quantity == "densities" and err.value.step == before[3] + 1
+    assert np.array_equal(sim.positions, before[0]) and np.array_equal(sim.velocities, before[1])
+    assert (sim.time, sim.steps) == before[2:]
+
+
 def test_advance_lands_exactly_on_the_requested_time():
     sim = Simulation.from_scene("tank", dx=0.05)
     k = sim.advance(1 / 60)

@@ -42,22 +42,22 @@ def test_nothing_is_lost(solver, name):
     assert np.isfinite(o.sim.positions).all() and np.isfinite(o.sim.velocities).all()
 
 
-# Known weakness of the mirror-image walls (README, "Known limitations"): a spray particle that
-# the clamp pins on a wall coincides with its own image, and a smooth kernel's gradient vanishes
-# there, so nothing pushes it off; with a wall moving in, its density reads up to +25 % (+3 images
-# at a corner). These cases measure exactly that; the rest of each case (nothing lost, energy)
-# is tested above and below.
-PINNED_AT_A_MOVING_WALL = {"resize: random, walls at 2 m/s", "resize: random, walls at 5 m/s",
-                           "impact: 0.5 m block thrown at 10 m/s into a wall"}
+# Known weakness (README, "Known limitations"): where both moving walls squeeze the liquid into
+# the top-right corner at 5 m/s, a corner particle and its three images read 36 % compression
+# against the bound of 2 v / c0 = 23 % (measured at this scale, dx = 0.1 m). The other moving-
+# wall cases pass since the clamp keeps particles a quarter spacing off the walls (a particle
+# on a wall coincided with its own image: +25 % density and no force to leave). The rest of
+# this case (nothing lost, energy) is tested above and below.
+CORNER_SQUEEZE = {"resize: random, walls at 5 m/s"}
 
 
 def density_params():
     out = []
     for p in params(lambda c: c.density_bound is not None):
         solver, name = p.values
-        marks = [pytest.mark.xfail(reason="spray particle pinned on a moving wall coincides with "
-                                          "its mirror image", strict=False)] \
-            if solver == "wcsph" and name in PINNED_AT_A_MOVING_WALL else []
+        marks = [pytest.mark.xfail(reason="corner squeezed by both walls at 5 m/s reads above "
+                                          "the water-hammer bound", strict=False)] \
+            if solver == "wcsph" and name in CORNER_SQUEEZE else []
         out.append(pytest.param(solver, name, id=p.id, marks=marks))
     return out
 

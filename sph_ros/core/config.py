@@ -71,9 +71,14 @@ class SimConfig:
     min_fill_ratio: float = _num(1.1, 1.0, 10.0, "1",
                                  "smallest container area as a multiple of the liquid's rest area")
     neighbour_skin: float = _num(0.1, 0.0, 0.5, "1",
-                                 "Verlet skin of the neighbour list as a fraction of the kernel "
-                                 "support: the list is rebuilt only when particles or walls may "
-                                 "have closed it (0 = rebuild every step)")
+                                 "WCSPH: Verlet skin of the neighbour list as a fraction of the "
+                                 "kernel support; the list is rebuilt only when particles or walls "
+                                 "may have closed it (0 = rebuild every step; DFSPH always "
+                                 "rebuilds: its steps move particles further than a skin)")
+    guard_density_ratio: float = _num(10.0, 1.1, 1000.0, "1",
+                                      "divergence guard: a density above this multiple of rho0 "
+                                      "is a blow-up, like a non-finite value (a liquid never "
+                                      "compresses that far)")
     density_tolerance: float = _num(1e-3, 1e-6, 0.1, "1",
                                     "DFSPH: mean compression tolerance of the density solve",)
     divergence_tolerance: float = _num(1e-3, 1e-6, 1.0, "1",
@@ -94,11 +99,6 @@ class SimConfig:
     def support(self) -> float:
         """Kernel support radius 2h [m]; also the neighbour-grid cell size."""
         return 2.0 * self.h
-
-    @property
-    def list_radius(self) -> float:
-        """Neighbour-list radius: the support plus the Verlet skin [m]."""
-        return (1.0 + self.neighbour_skin) * self.support
 
     @property
     def mass(self) -> float:

@@ -27,32 +27,41 @@ def kick(vel, acc, dt):
 
 
 @njit(**JIT)
-def drift_and_clamp(pos, vel, dt, W, H, vW, vH):
-    """x += dt v, then keep every particle in [0,W]x[0,H]: a particle found outside is put on the
-    wall and loses the velocity component that carries it further out (relative to the wall's
-    own velocity). Returns (number corrected, sum of coordinates for the finiteness check)."""
+def drift_and_clamp(pos, vel, dt, W, H, vW, vH, inset):
+    """x += dt v, then keep every particle in [inset, W - inset] x [inset, H - inset]: a particle
+    found closer to a wall is put at `inset` from it and loses the velocity component that
+    carries it further out (relative to the wall's own velocity). Not on the wall itself: there
+    a particle coincides with its own mirror image, a symmetric fixed point where the pair
+    force vanishes, so a particle pinned by a moving wall read up to +25 % density and nothing
+    pushed it off. At `inset` its image is 2 inset away and the pressure pair force pushes it
+    back into the liquid. Returns (number of particles that arrived at a wall this step, sum of
+    coordinates for the finiteness check); a particle resting against a wall (still exactly on
+    the clamp line since the last step) is held there again but not counted again."""
     corrected = 0
     total = 0.0
+    right = W - inset
+    top = H - inset
     for i in range(pos.shape[0]):
-        x = pos[i, 0] + dt * vel[i, 0]
-        y = pos[i, 1] + dt * vel[i, 1]
+        x0, y0 = pos[i, 0], pos[i, 1]
+        x = x0 + dt * vel[i, 0]
+        y = y0 + dt * vel[i, 1]
         hit = 0
-        if x < 0.0:
-            x = 0.0
+        if x < inset:
+            hit |= x0 != inset
+            x = inset
             vel[i, 0] = max(vel[i, 0], 0.0)
-            hit = 1
-        elif x > W:
-            x = W
+        elif x > right:
+            hit |= x0 != right
+            x = right
             vel[i, 0] = min(vel[i, 0], vW)
-            hit = 1
-        if y < 0.0:
-            y = 0.0
+        if y < inset:
+            hit |= y0 != inset
+            y = inset
             vel[i, 1] = max(vel[i, 1], 0.0)
-            hit = 1
-        elif y > H:
-            y = H
+        elif y > top:
+            hit |= y0 != top
+            y = top
             vel[i, 1] = min(vel[i, 1], vH)
-            hit = 1
         pos[i, 0] = x
         pos[i, 1] = y
         corrected += hit

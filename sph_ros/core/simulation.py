@@ -27,18 +27,24 @@ from .pressure_force import pressure_acceleration
 from .viscosity import laminar_viscosity
 from .walls import Container, Ghosts, allowed_size, copy_to_ghosts, pressure_to_ghosts
 
+# The drift's clamp keeps particles this many spacings inside the walls (integrate.py says why);
+# a liquid's first row sits at dx/2, so only a particle that flew at a wall is ever clamped.
+WALL_INSET = 0.25
+
 # Fields that change the particle set, the kernel tables or the solver: applied by rebuilding.
 REBUILD_FIELDS = frozenset({"dx", "smoothing_ratio", "rest_density", "solver", "kernel",
                             "reference_height", "neighbour_skin"})
 
 
 class SimulationDiverged(RuntimeError):
-    """A step produced a non-finite value. The simulation is left at its last good state."""
+    """A step produced a non-finite value, or a density beyond config.guard_density_ratio (a
+    finite blow-up). The simulation is left at its last good state."""
 
-    def __init__(self, step: int, time: float, quantity: str):
+    def __init__(self, step: int, time: float, quantity: str, what: str | None = None):
         self.step, self.time, self.quantity = step, time, quantity
-        super().__init__(f"simulation diverged at step {step} (t = {time:.6g} s): non-finite "
-                         f"{quantity}; state restored to the last good step")
+        super().__init__(f"simulation diverged at step {step} (t = {time:.6g} s): "
+                         f"{what or 'non-finite ' + quantity}; state restored to the last good "
+                         "step")
 
 
 class ContainerClampWarning(UserWarning):
@@ -77,7 +83,8 @@ class Simulation:
         self._density_kernel, self._gradient_kernel = KERNEL_PAIRS[config.kernel]
         R = config.support
         self._lattice = lattice_sum(self._density_kernel, R / config.dx)
-        self.grid = NeighbourList(R, skin=config.list_radius - R)
+        skin = config.neighbour_skin * R if _solver_class(config.solver).verlet_skin else 0.0
+        self.grid = NeighbourList(R, skin=skin)
         self.ghosts = Ghosts()
         self.all_rho = np.empty(0)
         self.interaction: Interaction | None = None
@@ -153,7 +160,7 @@ class Simulation:
     def min_side(self) -> float:
         """Smallest container side: two neighbour-list radii (support + skin), so no particle is
         near both opposite walls and needs two images across one axis."""
-        return 2.0 * self.config.list_radius
+        return 2.0 * self.grid.radius
 
     def set_interaction(self, x: float, y: float, radius: float, strength: float) -> None:
         vals = dict(x=x, y=y, radius=radius, strength=strength)
@@ -271,6 +278,18 @@ class Simulation:
                                            cfg.mass, cfg.support, self._lattice, self.all_rho)
         P.rho[:] = self.all_rho[:P.n]
         copy_to_ghosts(P.rho, P.n, self.ghosts.src, self.all_rho)
+        self._check_density(P.rho)
+
+    def _check_density(self, rho: np.ndarray) -> None:
+        """The guard for finite blow-ups: an early DFSPH stress run reached 702 m/s and 77 832 %
+        compression with every value finite. A NaN density is caught here too."""
+        cfg = self.config
+        top = float(rho.max())
+        if not top <= cfg.guard_density_ratio * cfg.rest_density:
+            what = None if not math.isfinite(top) else (
+                f"density {top / cfg.rest_density:.3g} x rho0 exceeds guard_density_ratio = "
+                f"{cfg.guard_density_ratio:g}")
+            raise SimulationDiverged(self.steps + 1, self.time, "densities", what)
 
     def with_ghosts(self, values: np.ndarray, hydrostatic: bool = False) -> np.ndarray:
         """A per-particle value extended to the wall images (pressure: with the hydrostatic
@@ -335,7 +354,8 @@ class Simulation:
         self.walls.advance(dt)
         W, H = self.walls.size
         vW, vH = self.walls.velocity
-        corrected, total = drift_and_clamp(self.particles.pos, self.particles.vel, dt, W, H, vW, vH)
+        corrected, total = drift_and_clamp(self.particles.pos, self.particles.vel, dt, W, H, vW, vH,
+                                           WALL_INSET * self.config.dx)
         self._corrections += corrected
         self.check_finite(total, "positions")
 
@@ -394,8 +414,12 @@ class Simulation:
         return d
 
 
-def _make_solver(name: str, sim: Simulation):
+def _solver_class(name: str):
     from .solvers import SOLVERS
     if name not in SOLVERS:
         raise ValueError(f"solver {name!r} is not available; available: {sorted(SOLVERS)}")
-    return SOLVERS[name](sim)
+    return SOLVERS[name]
+
+
+def _make_solver(name: str, sim: Simulation):
+    return _solver_class(name)(sim)

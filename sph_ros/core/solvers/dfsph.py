@@ -135,6 +135,10 @@ def hydrostatic_guess(pos: np.ndarray, dx: float, rho0: float, g: float) -> np.n
 
 class DFSPH:
     name = "dfsph"
+    # no Verlet skin: a step at the flow CFL moves particles further than a useful skin, so the
+    # list was rebuilt every step anyway and the skin's extra pairs made the dam break at 16k
+    # 2.4x slower (sph_bench throughput --quick)
+    verlet_skin = False
 
     def __init__(self, sim):
         self.sim = sim
@@ -163,7 +167,7 @@ class DFSPH:
         lattice = lattice_sum(sim._gradient_kernel, cfg.support / cfg.dx) \
             if self._own_density else sim._lattice
         self.m_rho = cfg.mass / lattice
-        full = lattice_neighbours(cfg.list_radius / cfg.dx)   # list entries, skin included
+        full = lattice_neighbours(sim.grid.radius / cfg.dx)
         self.min_neighbours = int(math.ceil(DEFICIENT_FRACTION * full))
         self._np_token = None
         if cfg.near_pressure > 0.0:

@@ -14,6 +14,7 @@ from ..integrate import kick, max_norm2
 
 class WCSPH:
     name = "wcsph"
+    verlet_skin = True      # a step moves particles ~1 % of the support: the list is reused
 
     def __init__(self, sim):
         self.sim = sim
