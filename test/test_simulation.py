@@ -153,3 +153,20 @@ def test_point_interaction_attracts_and_repels():
         sim.set_interaction(1.0, 1.0, -0.1, 10.0)
     with pytest.raises(ValueError, match="strength"):
         sim.set_interaction(1.0, 1.0, 0.1, math.nan)
+
+
+def test_small_scenes_step_on_one_thread_and_leave_the_thread_count_alone():
+    # With sleeping OpenMP workers (the default wait policy) a parallel region costs more than
+    # a small scene's pass, so those run on one thread; the caller's setting is restored.
+    import numba
+    from sph_ros.core.numba_config import SPINNING, pass_threads
+    before = numba.get_num_threads()
+    seen = []
+    sim = Simulation.from_scene("dam_break", dx=0.1)
+    original = sim.solver.step
+    sim.solver.step = lambda dt: (seen.append(numba.get_num_threads()), original(dt))
+    sim.advance(0.01)
+    assert numba.get_num_threads() == before
+    expect = numba.config.NUMBA_NUM_THREADS if SPINNING else 1
+    assert set(seen) == {expect} == {pass_threads(sim.n, sim.solver.serial_below)}
+    assert pass_threads(10 ** 6, sim.solver.serial_below) == numba.config.NUMBA_NUM_THREADS

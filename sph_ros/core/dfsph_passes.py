@@ -114,31 +114,57 @@ def _image_velocity(vel, pos, n, src, j, vW, vH):
     return vx, vy
 
 
-@njit(**JIT)
-def _continuity(i, vel, pos, n, src, vW, vH, nbr, count, grad):
-    """sum_j (v_i - v_j) . g_ij over fluid and images (multiply by m_rho for D rho_i/Dt)."""
-    vxi = vel[i, 0]
-    vyi = vel[i, 1]
-    s = 0.0
-    for k in range(count[i]):
-        j = nbr[i, k]
-        if j < n:
-            vxj = vel[j, 0]
-            vyj = vel[j, 1]
-        else:
-            vxj, vyj = _image_velocity(vel, pos, n, src, j, vW, vH)
-        s += (vxi - vxj) * grad[i, k, 0] + (vyi - vyj) * grad[i, k, 1]
-    return s
+@njit(parallel=True, **JIT)
+def continuity_error(v, n, rho, nbr, count, grad, c, rho0, with_density, e):
+    """e_i = (rho_i - rho0 if with_density) + c sum_j (v_i - v_j) . g_ij, with v the fluid and
+    image velocities (fill_image_velocities): c = dt m_rho gives the predicted compression,
+    c = m_rho the compression rate, c = -dt m_rho on a velocity change its effect A q.
+    The pair loops here index fluid + image arrays directly, so they have no branch and
+    vectorise (measured 2x faster than reflecting image velocities inside the loop)."""
+    for i in prange(n):
+        vxi = v[i, 0]
+        vyi = v[i, 1]
+        s = 0.0
+        for k in range(count[i]):
+            j = nbr[i, k]
+            s += (vxi - v[j, 0]) * grad[i, k, 0] + (vyi - v[j, 1]) * grad[i, k, 1]
+        e[i] = c * s + (rho[i] - rho0 if with_density else 0.0)
 
 
 @njit(parallel=True, **JIT)
-def continuity_error(vel, pos, n, src, vW, vH, rho, nbr, count, grad, c, m_rho, rho0,
-                     with_density, e):
-    """e_i = (rho_i - rho0 if with_density) + c D rho_i/Dt: the predicted compression (c = dt)
-    or the compression rate (c = 1) of the current velocities."""
+def push(q, n, nbr, count, grad, scale, out, accumulate):
+    """out_i (+)= scale sum_j (q_i + q_j) g_ij, q over fluid and images (with_images): the
+    velocity change -dt m sum_j (q_i + q_j) g_ij of a stiffness field (scale = -dt m)."""
     for i in prange(n):
-        s = c * m_rho * _continuity(i, vel, pos, n, src, vW, vH, nbr, count, grad)
-        e[i] = s + (rho[i] - rho0 if with_density else 0.0)
+        qi = q[i]
+        ax = 0.0
+        ay = 0.0
+        for k in range(count[i]):
+            c = qi + q[nbr[i, k]]
+            ax += c * grad[i, k, 0]
+            ay += c * grad[i, k, 1]
+        if accumulate:
+            out[i, 0] += scale * ax
+            out[i, 1] += scale * ay
+        else:
+            out[i, 0] = scale * ax
+            out[i, 1] = scale * ay
+
+
+@njit(**JIT)
+def with_images(values, n, src, out):
+    """out = the fluid's values, then each image's its source's (an image has its source's q)."""
+    for i in range(n):
+        out[i] = values[i]
+    for g in range(src.shape[0]):
+        out[n + g] = values[src[g]]
+
+
+@njit(**JIT)
+def direction(z, b, p_old, p):
+    """The CG search direction p = z + b p_old."""
+    for i in range(p.shape[0]):
+        p[i] = z[i] + b * p_old[i]
 
 
 @njit(parallel=True, **JIT)
@@ -177,37 +203,6 @@ def cg_setup(e, beta, rho, P_base, P, count, min_neighbours, cdt, active, q_rele
             held_res += u
         comp += max(ei, 0.0)
     return rz, res, held_res, comp
-
-
-@njit(parallel=True, **JIT)
-def cg_direction_velocity(z, b, p_old, pos, n, src, nbr, count, grad, mass, dt, p, dv):
-    """The new search direction p = z + b p_old (computed for neighbours on the fly, so no
-    separate pass is needed) and its velocity change dv_i = -dt m sum_j (p_i + p_j) g_ij."""
-    for i in prange(n):
-        pi_ = z[i] + b * p_old[i]
-        p[i] = pi_
-        ax = 0.0
-        ay = 0.0
-        for k in range(count[i]):
-            j = nbr[i, k]
-            jj = j if j < n else src[j - n]
-            c = pi_ + z[jj] + b * p_old[jj]
-            ax += c * grad[i, k, 0]
-            ay += c * grad[i, k, 1]
-        dv[i, 0] = -dt * mass * ax
-        dv[i, 1] = -dt * mass * ay
-
-
-@njit(parallel=True, **JIT)
-def cg_apply(dv, pos, n, src, nbr, count, grad, cm, p, Ap):
-    """Ap_i = -c m_rho sum_j (dv_i - dv_j) . g_ij (cm = c m_rho; an image's dv is its source's
-    reflected, with the walls at rest: dv is a difference); returns p . Ap."""
-    pap = 0.0
-    for i in prange(n):
-        s = -cm * _continuity(i, dv, pos, n, src, 0.0, 0.0, nbr, count, grad)
-        Ap[i] = s
-        pap += p[i] * s
-    return pap
 
 
 @njit(parallel=True, **JIT)
@@ -259,30 +254,15 @@ def release_negative(rho, beta, P_base, P, active, cdt, q):
 
 
 @njit(parallel=True, **JIT)
-def release_pressure(vel, pos, n, src, rho, nbr, count, grad, mass, dt, q, P_base, P):
-    """Apply a release q (from cg_setup or release_negative: q_i = -held_i / rho_i^2 where
-    pressure is released, else 0): v_i -= dt m sum_j (q_i + q_j) g_ij, and the held pressure
-    P_base + P of the released particles becomes exactly 0 (not round-off)."""
-    for i in prange(n):
-        qi = q[i]
-        ax = 0.0
-        ay = 0.0
-        for k in range(count[i]):
-            j = nbr[i, k]
-            jj = j if j < n else src[j - n]
-            c = qi + q[jj]
-            ax += c * grad[i, k, 0]
-            ay += c * grad[i, k, 1]
-        vel[i, 0] -= dt * mass * ax
-        vel[i, 1] -= dt * mass * ay
-    # after the loop: no write to P while other threads may still read q (P is not q, but
-    # keeping the pair loop free of stores helps the compiler)
+def release_held(q, P_base, P):
+    """After a release q was pushed (q_i = -held_i / rho_i^2 where pressure is released, else
+    0): the held pressure P_base + P of the released particles becomes exactly 0."""
     if P_base.shape[0] > 0:
-        for i in prange(n):
+        for i in prange(P.shape[0]):
             if q[i] != 0.0:
                 P[i] = -P_base[i]
     else:
-        for i in prange(n):
+        for i in prange(P.shape[0]):
             if q[i] != 0.0:
                 P[i] = 0.0
 

@@ -11,6 +11,19 @@ import os
 # particles. Passive waiting costs nothing measurable when the machine is quiet. Must be set
 # before libgomp loads, i.e. before the first parallel call.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# The price of passive waiting: a parallel region after a pause of 20 us - 1 ms starts in
+# 12-100 us (the worker must be woken) instead of ~2 us with spinning workers (measured). A
+# small scene's step is a few such regions, so it runs faster on one thread (serial_threads).
+SPINNING = os.environ["OMP_WAIT_POLICY"].strip().upper() == "ACTIVE"
+
+
+def pass_threads(n: int, serial_below: int) -> int:
+    """Threads for the passes of an n-particle step: 1 below the solver's break-even size when
+    workers sleep between regions (serial_below, measured per solver), else all of them."""
+    import numba
+    if not SPINNING and n < serial_below:
+        return 1
+    return numba.config.NUMBA_NUM_THREADS
 
 # Only the neighbour loops run in parallel. A parallel region costs ~8 us to start on this
 # machine (measured), more than a whole O(N) loop such as a kick takes for 1 000 particles,

@@ -14,6 +14,7 @@ import time as _time
 import warnings
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from . import scenes as _scenes
@@ -22,6 +23,7 @@ from .density import density_pass, near_pressure
 from .integrate import drift_and_clamp, point_interaction, set_gravity
 from .kernels import KERNEL_PAIRS, NEAR_KERNEL, lattice_sum
 from .neighbours import NeighbourList
+from .numba_config import pass_threads
 from .particles import Particles
 from .pressure_force import pressure_acceleration
 from .viscosity import laminar_viscosity
@@ -222,12 +224,16 @@ class Simulation:
         snap = self._snapshot()
         self._corrections = 0
         builds = self.grid.builds
+        threads = numba.get_num_threads()
+        numba.set_num_threads(pass_threads(self.n, self.solver.serial_below))
         t0 = _time.perf_counter()
         try:
             body()
         except SimulationDiverged:
             self._restore(snap)
             raise
+        finally:
+            numba.set_num_threads(threads)
         k = nsteps if nsteps is not None else count[0]
         ms = (_time.perf_counter() - t0) * 1e3
         self._last = {"dt": self._last_dt, "substeps": k, "wall_corrections": self._corrections,

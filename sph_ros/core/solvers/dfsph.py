@@ -67,9 +67,9 @@ import warnings
 
 import numpy as np
 
-from ..dfsph_passes import (cg_apply, cg_direction_velocity, cg_setup, cg_update,
-                            clamp_held, continuity_error, dfsph_factor, fill_image_velocities,
-                            release_negative, release_pressure, speeds)
+from ..dfsph_passes import (cg_setup, cg_update, clamp_held, continuity_error, dfsph_factor,
+                            direction, fill_image_velocities, push, release_held,
+                            release_negative, speeds, with_images)
 from ..integrate import kick, max_norm2
 from ..kernels import kernel_dw_array, lattice_sum
 
@@ -139,6 +139,10 @@ class DFSPH:
     # list was rebuilt every step anyway and the skin's extra pairs made the dam break at 16k
     # 2.4x slower (sph_bench throughput --quick)
     verlet_skin = False
+    # a step is ~50 parallel regions (each CG iteration is several): with sleeping OpenMP
+    # workers one thread was faster at every size measured (dam break, 1 thread / 2 threads =
+    # 0.28 at 800 particles, 0.70 at 5 000, 0.92 at 16 000)
+    serial_below = 32000
 
     def __init__(self, sim):
         self.sim = sim
@@ -271,17 +275,23 @@ class DFSPH:
         c = dt if density else 1.0
         rho0 = cfg.rest_density if density else 0.0
         cdt, cm = c * dt, c * self.m_rho
+        kick_scale = -dt * cfg.mass
         e, z, Ap, q = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
         p, p_old, dv = np.zeros(n), np.zeros(n), np.empty((n, 2))
         active = np.empty(n, dtype=np.int8)
+        # fluid + image copies for the pair loops (an image has its source's q and the
+        # source's velocity reflected about the wall)
+        n_all = pos.shape[0]
+        q_all, v_all = np.empty(n_all), np.empty((n_all, 2))
 
         def fresh_error():
-            continuity_error(vel, pos, n, src, vW, vH, rho_c, nbr, cnt, grad, c, self.m_rho,
-                             rho0, density, e)
+            fill_image_velocities(vel, pos, n, src, vW, vH, v_all)
+            continuity_error(v_all, n, rho_c, nbr, cnt, grad, cm, rho0, density, e)
 
         def release(q_rel):
-            release_pressure(vel, pos, n, src, rho, nbr, cnt, grad, cfg.mass, dt, q_rel,
-                             P_base, P_acc)
+            with_images(q_rel, n, src, q_all)
+            push(q_all, n, nbr, cnt, grad, kick_scale, vel, True)
+            release_held(q_rel, P_base, P_acc)
             fresh_error()
 
         def setup():
@@ -311,8 +321,12 @@ class DFSPH:
         neg = 0
         while res > tol_sum and it < cfg.max_iterations and rz > 0.0:
             p, p_old = p_old, p
-            cg_direction_velocity(z, b, p_old, pos, n, src, nbr, cnt, grad, cfg.mass, dt, p, dv)
-            pap = cg_apply(dv, pos, n, src, nbr, cnt, grad, cm, p, Ap)
+            direction(z, b, p_old, p)
+            with_images(p, n, src, q_all)
+            push(q_all, n, nbr, cnt, grad, kick_scale, dv, False)      # dv = velocity change of p
+            fill_image_velocities(dv, pos, n, src, 0.0, 0.0, v_all)    # a difference: walls at rest
+            continuity_error(v_all, n, rho, nbr, cnt, grad, -cm, 0.0, False, Ap)
+            pap = float(np.dot(p, Ap))
             if not pap > 0.0:
                 break
             rz_old = rz
