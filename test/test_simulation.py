@@ -168,5 +168,5 @@ def test_small_scenes_step_on_one_thread_and_leave_the_thread_count_alone():
     sim.advance(0.01)
     assert numba.get_num_threads() == before
     expect = numba.config.NUMBA_NUM_THREADS if SPINNING else 1
-    assert set(seen) == {expect} == {pass_threads(sim.n, sim.solver.serial_below)}
-    assert pass_threads(10 ** 6, sim.solver.serial_below) == numba.config.NUMBA_NUM_THREADS
+    assert set(seen) == {expect} == {pass_threads(sim.n)}
+    assert pass_threads(10 ** 6) == numba.config.NUMBA_NUM_THREADS

@@ -17,11 +17,17 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 SPINNING = os.environ["OMP_WAIT_POLICY"].strip().upper() == "ACTIVE"
 
 
-def pass_threads(n: int, serial_below: int) -> int:
-    """Threads for the passes of an n-particle step: 1 below the solver's break-even size when
-    workers sleep between regions (serial_below, measured per solver), else all of them."""
+# Break-even size, dam break, 1 thread / 2 threads ms per step (passive workers): WCSPH 0.56 at
+# 800 particles, 0.90 at 5 000, 1.21 at 16 000; DFSPH (~50 regions per step) 0.28, 0.70, and
+# 0.92-1.5 at 16 000 depending on the run.
+SERIAL_BELOW = 8000
+
+
+def pass_threads(n: int) -> int:
+    """Threads for the passes of an n-particle step: 1 below SERIAL_BELOW when workers sleep
+    between regions, else all of them."""
     import numba
-    if not SPINNING and n < serial_below:
+    if not SPINNING and n < SERIAL_BELOW:
         return 1
     return numba.config.NUMBA_NUM_THREADS
 

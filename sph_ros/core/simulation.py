@@ -225,7 +225,7 @@ class Simulation:
         self._corrections = 0
         builds = self.grid.builds
         threads = numba.get_num_threads()
-        numba.set_num_threads(pass_threads(self.n, self.solver.serial_below))
+        numba.set_num_threads(pass_threads(self.n))
         t0 = _time.perf_counter()
         try:
             body()

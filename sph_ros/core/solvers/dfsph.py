@@ -139,10 +139,6 @@ class DFSPH:
     # list was rebuilt every step anyway and the skin's extra pairs made the dam break at 16k
     # 2.4x slower (sph_bench throughput --quick)
     verlet_skin = False
-    # a step is ~50 parallel regions (each CG iteration is several): with sleeping OpenMP
-    # workers one thread was faster at every size measured (dam break, 1 thread / 2 threads =
-    # 0.28 at 800 particles, 0.70 at 5 000, 0.92 at 16 000)
-    serial_below = 32000
 
     def __init__(self, sim):
         self.sim = sim

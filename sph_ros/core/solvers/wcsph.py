@@ -15,9 +15,6 @@ from ..integrate import kick, max_norm2
 class WCSPH:
     name = "wcsph"
     verlet_skin = True      # a step moves particles ~1 % of the support: the list is reused
-    # with sleeping OpenMP workers one thread is faster below this size (dam break, measured:
-    # 1 thread / 2 threads = 0.56 at 800 particles, 0.90 at 5 000, 1.21 at 16 000)
-    serial_below = 8000
 
     def __init__(self, sim):
         self.sim = sim
