@@ -38,9 +38,10 @@ def density(pos, images, mass, kid, R, lattice):
 
 
 def pressure_acceleration(pos, rho, p, images, img_rho, img_p, mass, kid, R,
-                          vel=None, img_vel=None, h=1.0, alpha=0.0, c0=0.0):
+                          vel=None, img_vel=None, h=1.0, alpha=0.0, c0=0.0, nu=0.0):
     """a_i = -sum_j m (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) dW/dr r_ij/|r_ij| over fluid and
-    images, Pi_ij = -alpha c0 h (v_ij.r_ij)/(r^2 + 0.01 h^2) / rho_avg for approaching pairs."""
+    images, Pi_ij = -alpha c0 h (v_ij.r_ij)/(r^2 + 0.01 h^2) / rho_avg for approaching pairs,
+    plus the laminar term sum_j m/rho_avg 8 nu (v_ij.r_ij)/(r^2 + 0.01 h^2) dW/dr r_ij/|r_ij|."""
     allp = np.vstack([pos, images])
     allrho = np.concatenate([rho, img_rho])
     allpr = np.concatenate([p, img_p])
@@ -56,5 +57,9 @@ def pressure_acceleration(pos, rho, p, images, img_rho, img_p, mass, kid, R,
             pi = -alpha * c0 * h * vr / (r[m] ** 2 + 0.01 * h * h) / (0.5 * (rho[i] + allrho[m]))
             term = term + np.where(vr < 0, pi, 0.0)
         coef = -mass * term * kernel_dw_array(kid, r[m], R) / r[m]
+        if nu > 0:
+            vr = np.einsum("ij,ij->i", vel[i] - allv[m], d[m])
+            coef = coef + (mass / (0.5 * (rho[i] + allrho[m])) * 8 * nu * vr
+                           / (r[m] ** 2 + 0.01 * h * h) * kernel_dw_array(kid, r[m], R) / r[m])
         acc[i] = (coef[:, None] * d[m]).sum(axis=0)
     return acc

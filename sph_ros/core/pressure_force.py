@@ -1,15 +1,22 @@
-"""Symmetric pressure accelerations (pair force f_ij = -f_ji to round-off).
+"""The pair forces in one pass: symmetric pressure and the viscosities (f_ij = -f_ji to round-off).
 
-    a_i = -sum_j m (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad W_ij
+    a_i = -sum_j m (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad W_ij               pressure + AV
+          + sum_j (m / rho_avg) 8 nu (v_ij . r_ij) / (r^2 + 0.01 h^2) grad W_ij   laminar
 
-with Monaghan's (1992) artificial viscosity Pi_ij in the same pair term (for approaching pairs;
-see viscosity.py). The pass is compiled with and without that term (kernels.specialise), so a
-scene without artificial viscosity pays nothing for it.
+- Monaghan's (1992) artificial viscosity, for approaching pairs (v_ij . r_ij < 0):
+      Pi_ij = -alpha c0 h (v_ij . r_ij) / ((r^2 + 0.01 h^2) rho_avg);
+- laminar viscosity for a physical kinematic viscosity nu, in the Monaghan (2005) form of the
+  Morris et al. (1997) operator, 2(d + 2) = 8 in 2-D, with rho_avg so that it is symmetric.
 
-This is the negative gradient of the internal energy sum_i m e(rho_i) (de/drho = p/rho^2) when
-grad W is the gradient of the density kernel, and its pair term is symmetric in i and j, so
-momentum is conserved. Wall images (walls.py) are ordinary neighbours here. The same pass,
-called with the near-pressure and the sharp kernel, gives the near-pressure acceleration.
+The pressure part is the negative gradient of the internal energy sum_i m e(rho_i)
+(de/drho = p/rho^2) when grad W is the gradient of the density kernel; every pair term is
+symmetric in i and j, so momentum is conserved. Wall images (walls.py) are ordinary neighbours
+here and carry the wall's reflected velocity, so the viscosities see moving walls too.
+
+The pass is compiled for each kernel with and without each viscosity (kernels.specialise): a
+scene pays nothing for a term that is off, and one with viscosity pays one traversal, not two
+(the laminar term had a pass of its own: +64-71 % at 16k particles). The same pass, called with
+the near-pressure, the sharp kernel and no viscosity, gives the near-pressure acceleration.
 """
 from __future__ import annotations
 
@@ -23,15 +30,15 @@ from .kernels import kernel_dw_r, specialise
 from .numba_config import JIT
 
 
-def _pressure_acceleration(kid, with_av):
-    """The pressure pair pass for gradient kernel `kid`, with or without the artificial
-    viscosity (see kernels.specialise)."""
+def _pressure_acceleration(kid, with_av, with_nu):
+    """The pair pass for gradient kernel `kid`, with or without each viscosity."""
     @njit(parallel=True, **JIT)
-    def pressure_acceleration(pos, vel, rho, p, n, nbr, count, mass, R, h, alpha, c0, acc):
-        """acc[:n] += pressure (+ artificial viscosity) acceleration; the caller pre-fills acc."""
+    def pressure_acceleration(pos, vel, rho, p, n, nbr, count, mass, R, h, alpha, c0, nu, acc):
+        """acc[:n] += pressure + viscous accelerations; the caller pre-fills acc."""
         eps = 0.01 * h * h
-        k_av = 2.0 * alpha * c0 * h
-        pr = np.empty(p.shape[0])      # p/rho^2 once per particle, not once per pair
+        k_av = 2.0 * alpha * c0 * h * mass    # Pi_ij m = -k_av vr / ((r^2 + eps)(rho_i + rho_j))
+        k_nu = 16.0 * nu * mass               # m / rho_avg 8 nu = k_nu / (rho_i + rho_j)
+        pr = np.empty(p.shape[0])             # p/rho^2 once per particle, not once per pair
         for j in range(p.shape[0]):
             pr[j] = p[j] / (rho[j] * rho[j])
         for i in prange(n):
@@ -45,14 +52,17 @@ def _pressure_acceleration(kid, with_av):
                 dy = yi - pos[j, 1]
                 r2 = dx * dx + dy * dy
                 # no r > 0 test: kernel_dw_r is finite at r = 0 and r_ij = 0 there
-                term = pri + pr[j]
-                if with_av:
-                    # Pi_ij = -alpha c0 h vr / ((r^2 + eps) rho_avg) for approaching pairs:
-                    # min(vr, 0) instead of a branch, and written out here because the loop
-                    # did not vectorise with it in a helper (2.4 -> 1.2 ms at 20k particles)
-                    vr = min((vxi - vel[j, 0]) * dx + (vyi - vel[j, 1]) * dy, 0.0)
-                    term -= k_av * vr / ((r2 + eps) * (ri + rho[j]))
-                c = -mass * term * kernel_dw_r(kid, math.sqrt(r2), R)
+                c = -mass * (pri + pr[j])
+                if with_av or with_nu:
+                    # written out here, one division per pair: with the AV in a helper the
+                    # loop did not vectorise (2.4 -> 1.2 ms at 20k particles)
+                    vr = (vxi - vel[j, 0]) * dx + (vyi - vel[j, 1]) * dy
+                    inv = 1.0 / ((r2 + eps) * (ri + rho[j]))
+                    if with_av:
+                        c += k_av * min(vr, 0.0) * inv    # approaching pairs only, no branch
+                    if with_nu:
+                        c += k_nu * vr * inv
+                c *= kernel_dw_r(kid, math.sqrt(r2), R)
                 ax += c * dx
                 ay += c * dy
             acc[i, 0] += ax

@@ -26,7 +26,6 @@ from .neighbours import NeighbourList
 from .numba_config import pass_threads
 from .particles import Particles
 from .pressure_force import pressure_acceleration
-from .viscosity import laminar_viscosity
 from .walls import Container, Ghosts, allowed_size, copy_to_ghosts, pressure_to_ghosts
 
 # The drift's clamp keeps particles this many spacings inside the walls (integrate.py says why);
@@ -311,27 +310,23 @@ class Simulation:
         return out
 
     def pressure_acceleration(self, p_all: np.ndarray, acc: np.ndarray,
-                              artificial_viscosity: bool = False) -> None:
-        """acc += -sum_j m (p_i/rho_i^2 + p_j/rho_j^2 [+ Pi_ij]) grad W_ij over fluid and wall
-        images; with artificial_viscosity the Monaghan term rides in the same pair loop."""
+                              viscous: bool = False) -> None:
+        """acc += the pressure pair force over fluid and wall images; with `viscous` the
+        artificial and laminar viscosities (those switched on) ride in the same pair loop."""
         P, cfg = self.particles, self.config
-        alpha = cfg.artificial_viscosity if artificial_viscosity else 0.0
-        pressure_acceleration[self._gradient_kernel, alpha > 0.0](
+        alpha = cfg.artificial_viscosity if viscous else 0.0
+        nu = cfg.viscosity if viscous else 0.0
+        pressure_acceleration[self._gradient_kernel, alpha > 0.0, nu > 0.0](
             self.all_pos, self.all_vel, self.all_rho, p_all, P.n, self.grid.nbr, self.grid.count,
-            cfg.mass, cfg.support, cfg.h, alpha, cfg.c0, acc)
+            cfg.mass, cfg.support, cfg.h, alpha, cfg.c0, nu, acc)
 
     def non_pressure_acceleration(self, acc: np.ndarray, with_near_pressure: bool = True) -> None:
-        """acc = gravity + each enabled non-pressure term, in a fixed order. Terms that are off are
-        not called, so a scene pays nothing for them. Artificial viscosity is not here: it rides
-        in the pressure pair loop (pressure_acceleration). A solver that does not use
-        near-pressure (DFSPH) switches it off."""
+        """acc = gravity + each enabled non-pressure term that is not a viscosity, in a fixed
+        order. Terms that are off are not called, so a scene pays nothing for them. The
+        viscosities ride in the pressure pair loop (pressure_acceleration(viscous=True)). A
+        solver that does not use near-pressure (DFSPH) switches it off."""
         P, cfg = self.particles, self.config
-        nbr, cnt = self.grid.nbr, self.grid.count
         set_gravity(acc, cfg.gravity)
-        if cfg.viscosity > 0.0:
-            laminar_viscosity[self._gradient_kernel](self.all_pos, self.all_vel, self.all_rho, P.n,
-                                                     nbr, cnt, cfg.mass, cfg.support, cfg.h,
-                                                     cfg.viscosity, acc)
         if with_near_pressure and cfg.near_pressure > 0.0:
             self._near_pressure(acc)
         if self.interaction is not None:
@@ -350,10 +345,9 @@ class Simulation:
         density_pass[NEAR_KERNEL](self.all_pos, n, self.grid.nbr, self.grid.count, cfg.mass,
                                   cfg.support, 1.0, rho_near)
         near_pressure(rho_near, rest, cfg.near_pressure * cfg.c0 ** 2, p_near)
-        pressure_acceleration[NEAR_KERNEL, False](self.all_pos, self.all_vel, self.all_rho,
-                                           self.with_ghosts(p_near), n, self.grid.nbr,
-                                           self.grid.count, cfg.mass, cfg.support, cfg.h, 0.0,
-                                           cfg.c0, acc)
+        pressure_acceleration[NEAR_KERNEL, False, False](
+            self.all_pos, self.all_vel, self.all_rho, self.with_ghosts(p_near), n, self.grid.nbr,
+            self.grid.count, cfg.mass, cfg.support, cfg.h, 0.0, cfg.c0, 0.0, acc)
 
     def drift(self, dt: float) -> None:
         """Move the walls, then x += dt v with the wall clamp; checks positions are finite."""

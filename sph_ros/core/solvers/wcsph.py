@@ -37,9 +37,9 @@ class WCSPH:
         sim.compute_density()
         self._eos(P.rho, cfg.rest_density, cfg.c0, cfg.clamp_negative_pressure, P.p)
         sim.non_pressure_acceleration(P.acc)
-        # the artificial viscosity rides in the pressure pair loop: one traversal, not two
+        # the viscosities ride in the pressure pair loop: one traversal for every pair force
         sim.pressure_acceleration(sim.with_ghosts(P.p, hydrostatic=True), P.acc,
-                                  artificial_viscosity=True)
+                                  viscous=True)
 
     def max_dt(self) -> float:
         sim = self.sim
