@@ -34,7 +34,7 @@ def test_density_and_pressure_passes_match_naive(kernel):
     sim.update_config(artificial_viscosity=0.3)
     images, img_vel, src = naive.mirror_images(P.pos, P.vel, *sim.container, cfg.support)
     acc = np.zeros_like(P.pos)
-    sim.pressure_acceleration(p_all, acc, viscous=True)
+    sim.pressure_acceleration(p_all, acc, artificial_viscosity=True)
     expect = naive.pressure_acceleration(P.pos, P.rho, P.p, images, P.rho[src], img_p, cfg.mass,
                                          sim._gradient_kernel, cfg.support, P.vel, img_vel,
                                          cfg.h, 0.3, cfg.c0)
@@ -44,7 +44,7 @@ def test_density_and_pressure_passes_match_naive(kernel):
     for alpha in (0.0, 0.3):
         sim.update_config(artificial_viscosity=alpha, viscosity=0.05)
         acc = np.zeros_like(P.pos)
-        sim.pressure_acceleration(p_all, acc, viscous=True)
+        sim.pressure_acceleration(p_all, acc, artificial_viscosity=True, laminar_viscosity=True)
         expect = naive.pressure_acceleration(P.pos, P.rho, P.p, images, P.rho[src], img_p,
                                              cfg.mass, sim._gradient_kernel, cfg.support, P.vel,
                                              img_vel, cfg.h, alpha, cfg.c0, nu=0.05)

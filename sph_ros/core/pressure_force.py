@@ -14,9 +14,10 @@ symmetric in i and j, so momentum is conserved. Wall images (walls.py) are ordin
 here and carry the wall's reflected velocity, so the viscosities see moving walls too.
 
 The pass is compiled for each kernel with and without each viscosity (kernels.specialise): a
-scene pays nothing for a term that is off, and one with viscosity pays one traversal, not two
-(the laminar term had a pass of its own: +64-71 % at 16k particles). The same pass, called with
-the near-pressure, the sharp kernel and no viscosity, gives the near-pressure acceleration.
+scene pays nothing for a term that is off, and a WCSPH scene with viscosity pays one traversal,
+not two (the laminar term had a pass of its own: +64-71 % at 16k particles). Called with the
+near-pressure, the sharp kernel and no viscosity it gives the near-pressure acceleration;
+with zero pressure and the laminar term, DFSPH's viscous acceleration before its solves.
 """
 from __future__ import annotations
 

@@ -310,23 +310,28 @@ class Simulation:
         return out
 
     def pressure_acceleration(self, p_all: np.ndarray, acc: np.ndarray,
-                              viscous: bool = False) -> None:
-        """acc += the pressure pair force over fluid and wall images; with `viscous` the
-        artificial and laminar viscosities (those switched on) ride in the same pair loop."""
+                              artificial_viscosity: bool = False,
+                              laminar_viscosity: bool = False) -> None:
+        """acc += the pressure pair force over fluid and wall images; the viscosities asked for
+        (and switched on in the config) ride in the same pair loop."""
         P, cfg = self.particles, self.config
-        alpha = cfg.artificial_viscosity if viscous else 0.0
-        nu = cfg.viscosity if viscous else 0.0
+        alpha = cfg.artificial_viscosity if artificial_viscosity else 0.0
+        nu = cfg.viscosity if laminar_viscosity else 0.0
         pressure_acceleration[self._gradient_kernel, alpha > 0.0, nu > 0.0](
             self.all_pos, self.all_vel, self.all_rho, p_all, P.n, self.grid.nbr, self.grid.count,
             cfg.mass, cfg.support, cfg.h, alpha, cfg.c0, nu, acc)
 
-    def non_pressure_acceleration(self, acc: np.ndarray, with_near_pressure: bool = True) -> None:
-        """acc = gravity + each enabled non-pressure term that is not a viscosity, in a fixed
-        order. Terms that are off are not called, so a scene pays nothing for them. The
-        viscosities ride in the pressure pair loop (pressure_acceleration(viscous=True)). A
-        solver that does not use near-pressure (DFSPH) switches it off."""
+    def non_pressure_acceleration(self, acc: np.ndarray, with_near_pressure: bool = True,
+                                  with_laminar_viscosity: bool = False) -> None:
+        """acc = gravity + each enabled non-pressure term, in a fixed order. Terms that are off are
+        not called, so a scene pays nothing for them. WCSPH adds the viscosities inside its
+        pressure pass instead (one pair loop); DFSPH needs the laminar one here, before its
+        pressure solves (the same pass with zero pressure), and no near-pressure."""
         P, cfg = self.particles, self.config
         set_gravity(acc, cfg.gravity)
+        if with_laminar_viscosity and cfg.viscosity > 0.0:
+            self.pressure_acceleration(np.zeros(self.all_pos.shape[0]), acc,
+                                       laminar_viscosity=True)
         if with_near_pressure and cfg.near_pressure > 0.0:
             self._near_pressure(acc)
         if self.interaction is not None:

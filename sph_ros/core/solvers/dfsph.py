@@ -5,11 +5,13 @@ pressure that keeps the liquid at rest density, so the time step is limited by t
 only. One step, in the order of BK17's Algorithm 1 (neighbours, density and DFSPH factor of the
 current positions come from the end of the previous step, or from initialise()):
 
-1. non-pressure accelerations a_np (gravity, interaction: Simulation.non_pressure_acceleration;
-   near-pressure is not applied, see below) and the time step (max_dt);
-2. predict v* = v + dt (a_np + a_visc + a_p(p_prev)): the previous step's pressure is the warm
+1. non-pressure accelerations a_np (gravity, laminar viscosity, interaction:
+   Simulation.non_pressure_acceleration; near-pressure is not applied, see below) and the time
+   step (max_dt; the laminar viscosity must be in a_np for the force limit: with it moved into
+   the pressure pass, the stress case viscosity = 1 gained 940 % energy);
+2. predict v* = v + dt (a_np + a_AV + a_p(p_prev)): the previous step's pressure is the warm
    start of the density solve (BK17 sec. 4.3), applied with the shared pressure pass, which
-   also carries the artificial and laminar viscosities in the same pair loop;
+   also carries Monaghan's artificial viscosity in the same pair loop;
 3. constant-density solve on v* until the mean predicted density error (rho* - rho0) / rho0,
    rho* = rho + dt D rho/Dt, is under density_tolerance (|.| where a particle is under
    pressure, compression only where it is not: dfsph_passes);
@@ -211,10 +213,10 @@ class DFSPH:
         self._nonpressure()
         self._np_token = None
 
-        # 2. v* = v + dt (a_np + a_visc + a_p(warm start))
+        # 2. v* = v + dt (a_np + a_AV + a_p(warm start))
         acc = P.acc.copy()
         sim.pressure_acceleration(sim.with_ghosts(P.p, hydrostatic=True), acc,
-                                  viscous=True)
+                                  artificial_viscosity=True)
         _, vsum2 = kick(P.vel, acc, dt)
         sim.check_finite(vsum2, "velocities")
 
@@ -369,9 +371,10 @@ class DFSPH:
         if last is not None and last[:2] == token[:2] and last[2] is token[2] \
                 and last[3] is token[3]:
             return
-        # the viscosities are added in step(), fused with the warm-start pressure pass;
+        # artificial viscosity is added in step(), fused with the warm-start pressure pass;
         # near-pressure is not applied by this solver (see the module docstring)
-        sim.non_pressure_acceleration(sim.particles.acc, with_near_pressure=False)
+        sim.non_pressure_acceleration(sim.particles.acc, with_near_pressure=False,
+                                      with_laminar_viscosity=True)
         self._np_token = token
 
     def _maybe_warn(self) -> None:

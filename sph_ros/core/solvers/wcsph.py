@@ -39,7 +39,7 @@ class WCSPH:
         sim.non_pressure_acceleration(P.acc)
         # the viscosities ride in the pressure pair loop: one traversal for every pair force
         sim.pressure_acceleration(sim.with_ghosts(P.p, hydrostatic=True), P.acc,
-                                  viscous=True)
+                                  artificial_viscosity=True, laminar_viscosity=True)
 
     def max_dt(self) -> float:
         sim = self.sim
