@@ -216,3 +216,20 @@ def test_near_pressure_is_not_applied_and_says_so():
     assert d["near_pressure_applied"] is False
     np.testing.assert_allclose(sim.positions, ref.positions, rtol=0, atol=1e-12)
     assert d["kinetic_energy"] + d["potential_energy"] <= e0 * 1.005
+
+
+def test_a_very_viscous_liquid_creates_no_energy():
+    # The stress case at the top of the viscosity range (nu = 1 m^2/s), dx = 0.05 m: the laminar
+    # viscosity must be among the non-pressure accelerations that set the force time-step
+    # limit; fused into the pressure pass it was not, and this run gained 940 % energy.
+    sim = Simulation.from_scene("dam_break", dx=0.05, solver="dfsph", viscosity=1.0)
+
+    def energy():
+        d = sim.diagnostics()
+        return d["kinetic_energy"] + d["potential_energy"]
+
+    e0, most = energy(), energy()
+    for _ in range(25):
+        sim.advance(0.01)
+        most = max(most, energy())
+    assert most <= e0 + 0.02 * abs(e0)
