@@ -6,15 +6,10 @@ import warnings
 import numpy as np
 import pytest
 
+from containment import inside, shrink_and_hold
 from sph_ros.core import (ContainerClampWarning, SimConfig, Simulation, SimulationDiverged)
 from sph_ros.core.solvers.dfsph import (DFSPHConvergenceWarning, NearPressureIgnoredWarning,
                                         hydrostatic_guess)
-
-
-def inside(sim):
-    x, y = sim.positions.T
-    W, H = sim.container
-    return bool(np.all((x >= 0) & (x <= W) & (y >= 0) & (y <= H)))
 
 
 def solves_converged(d, cfg):
@@ -111,15 +106,7 @@ def test_no_particle_leaves_during_a_fast_shrink():
     n = sim.n
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DFSPHConvergenceWarning)
-        for _ in range(3000):
-            sim.step()
-            assert inside(sim)
-            if sim.container == (r.width, r.height):
-                break
-        assert sim.container == (r.width, r.height)
-        for _ in range(100):
-            sim.step()
-            assert inside(sim)
+        shrink_and_hold(sim, (r.width, r.height), max_steps=3000, settle_steps=100)
     assert sim.n == n and np.all(np.isfinite(sim.velocities))
     # squeezed to 1.1 x its rest area, the liquid is still held near rest density
     assert sim.diagnostics()["density_error_mean"] < 0.01

@@ -4,13 +4,8 @@ import math
 import numpy as np
 import pytest
 
+from containment import inside, shrink_and_hold
 from sph_ros.core import (ContainerClampWarning, SimConfig, Simulation, SimulationDiverged)
-
-
-def inside(sim, tol=0.0):
-    x, y = sim.positions.T
-    W, H = sim.container
-    return bool(np.all((x >= -tol) & (x <= W + tol) & (y >= -tol) & (y <= H + tol)))
 
 
 def test_tank_at_rest_stays_at_rest_with_hydrostatic_pressure():
@@ -49,15 +44,7 @@ def test_no_particle_leaves_during_a_fast_shrink():
     with pytest.warns(ContainerClampWarning):
         r = sim.resize(0.1, 0.1)          # far below the liquid's area: clamped to the minimum
     assert r.clamped and r.width * r.height >= sim.config.min_fill_ratio * sim.n * sim.dx ** 2 - 1e-9
-    for _ in range(5000):
-        sim.step()
-        assert inside(sim)
-        if sim.container == (r.width, r.height):
-            break
-    assert sim.container == (r.width, r.height)
-    for _ in range(200):          # and the squeezed liquid stays in
-        sim.step()
-        assert inside(sim)
+    shrink_and_hold(sim, (r.width, r.height), max_steps=5000, settle_steps=200)
     assert np.all(np.isfinite(sim.velocities))
 
 

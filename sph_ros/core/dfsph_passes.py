@@ -9,7 +9,8 @@ Notation (as in the other passes: i < n fluid, j over the neighbour list, fluid 
     m         particle mass (forces);  m_rho = m / S  the density sum's mass (S: lattice sum,
               density.py), so the continuity sums below are the time derivative of that sum
     D rho_i/Dt = m_rho sum_j (v_i - v_j) . g_ij      (an image moves as its source reflected
-              about the wall, walls.make_ghosts; it is evaluated on the fly here)
+              about the wall, walls.make_ghosts; walls.image_velocities extends a velocity
+              field to the images before the pair loops)
 
 A stiffness kappa (m^2/s^2, kappa = p / rho) acts through BK's symmetric pressure force
 
@@ -94,30 +95,10 @@ def _dfsph_factor(kid):
 dfsph_factor = specialise(_dfsph_factor)
 
 
-@njit(**JIT)
-def _image_velocity(vel, pos, n, src, j, vW, vH):
-    """Velocity of image j >= n: its source's, with the normal component reflected about the
-    wall (left/bottom fixed, right/top moving at vW/vH); the walls it is reflected across are
-    read from its position relative to its source (a source exactly on a wall coincides with
-    its image there, which then keeps the source's velocity)."""
-    i = src[j - n]
-    vx = vel[i, 0]
-    vy = vel[i, 1]
-    if pos[j, 0] < pos[i, 0]:
-        vx = -vx
-    elif pos[j, 0] > pos[i, 0]:
-        vx = 2.0 * vW - vx
-    if pos[j, 1] < pos[i, 1]:
-        vy = -vy
-    elif pos[j, 1] > pos[i, 1]:
-        vy = 2.0 * vH - vy
-    return vx, vy
-
-
 @njit(parallel=True, **JIT)
 def continuity_error(v, n, rho, nbr, count, grad, c, rho0, with_density, e):
     """e_i = (rho_i - rho0 if with_density) + c sum_j (v_i - v_j) . g_ij, with v the fluid and
-    image velocities (fill_image_velocities): c = dt m_rho gives the predicted compression,
+    image velocities (walls.image_velocities): c = dt m_rho gives the predicted compression,
     c = m_rho the compression rate, c = -dt m_rho on a velocity change its effect A q.
     The pair loops here index fluid + image arrays directly, so they have no branch and
     vectorise (measured 2x faster than reflecting image velocities inside the loop)."""
@@ -275,18 +256,6 @@ def clamp_held(P_base, P):
         b = P_base[i] if base else 0.0
         if b + P[i] < 0.0:
             P[i] = -b
-
-
-@njit(parallel=True, **JIT)
-def fill_image_velocities(vel, pos, n, src, vW, vH, all_vel):
-    """all_vel = the fluid velocities and their images (for the shared viscosity passes)."""
-    for i in prange(n):
-        all_vel[i, 0] = vel[i, 0]
-        all_vel[i, 1] = vel[i, 1]
-    for g in prange(src.shape[0]):
-        vx, vy = _image_velocity(vel, pos, n, src, n + g, vW, vH)
-        all_vel[n + g, 0] = vx
-        all_vel[n + g, 1] = vy
 
 
 @njit(parallel=True, **JIT)

@@ -5,6 +5,8 @@ fastmath without 'nnan'/'ninf': the divergence guard must still see NaN and inf.
 """
 import os
 
+import numba   # importing numba does not load the threading layer: the setting below still wins
+
 # numba's OpenMP threading layer spins for a while between parallel regions by default. When
 # another process competes for the 2 cores (the node beside a test, a viewer, a second
 # simulation) a spinning thread holds a core the other one needs: measured 0.7 ms -> 108 ms per
@@ -28,7 +30,6 @@ SERIAL_BELOW = 8000
 def pass_threads(n: int) -> int:
     """Threads for the passes of an n-particle step: 1 below SERIAL_BELOW when workers sleep
     between regions, else all of them."""
-    import numba
     if not SPINNING and n < SERIAL_BELOW:
         return 1
     return numba.config.NUMBA_NUM_THREADS

@@ -47,22 +47,22 @@ def _image_count(xs, ys):
 
 
 @njit(**JIT)
+def _mirror(c, low, high, x, v, L, vL):
+    """Coordinate x and velocity v of one axis mirrored as code c says: across the low wall (at
+    0, fixed) or the high one (at L, moving at vL), or neither. Velocities are mirrored in the
+    wall's frame, so the tangential component is kept."""
+    if c & low:
+        return -x, -v
+    if c & high:
+        return 2.0 * L - x, 2.0 * vL - v
+    return x, v
+
+
+@njit(**JIT)
 def _put_image(i, g, c, pos, vel, W, H, vW, vH, gpos, gvel):
     """Row g of (gpos, gvel) = particle i reflected across the walls of code c."""
-    x, y = pos[i, 0], pos[i, 1]
-    vx, vy = vel[i, 0], vel[i, 1]
-    if c & LEFT:
-        x, vx = -x, -vx
-    elif c & RIGHT:
-        x, vx = 2.0 * W - x, 2.0 * vW - vx
-    if c & BOTTOM:
-        y, vy = -y, -vy
-    elif c & TOP:
-        y, vy = 2.0 * H - y, 2.0 * vH - vy
-    gpos[g, 0] = x
-    gpos[g, 1] = y
-    gvel[g, 0] = vx
-    gvel[g, 1] = vy
+    gpos[g, 0], gvel[g, 0] = _mirror(c, LEFT, RIGHT, pos[i, 0], vel[i, 0], W, vW)
+    gpos[g, 1], gvel[g, 1] = _mirror(c, BOTTOM, TOP, pos[i, 1], vel[i, 1], H, vH)
 
 
 @njit(**JIT)
@@ -115,6 +115,19 @@ def refresh_ghosts(pos, vel, W, H, vW, vH, src, code, all_pos, all_vel):
     all_vel[:n] = vel
     for k in range(src.shape[0]):
         _put_image(src[k], n + k, code[k], pos, vel, W, H, vW, vH, all_pos, all_vel)
+
+
+@njit(**JIT)
+def image_velocities(vel, n, src, code, vW, vH, all_vel):
+    """all_vel = the fluid's velocities, then each image's: its source's reflected about its
+    walls (DFSPH extends its trial velocities and velocity changes to the images with this)."""
+    for i in range(n):
+        all_vel[i, 0] = vel[i, 0]
+        all_vel[i, 1] = vel[i, 1]
+    for k in range(src.shape[0]):
+        i = src[k]
+        all_vel[n + k, 0] = _mirror(code[k], LEFT, RIGHT, 0.0, vel[i, 0], 0.0, vW)[1]
+        all_vel[n + k, 1] = _mirror(code[k], BOTTOM, TOP, 0.0, vel[i, 1], 0.0, vH)[1]
 
 
 @njit(**JIT)

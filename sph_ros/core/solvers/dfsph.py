@@ -69,10 +69,11 @@ import warnings
 import numpy as np
 
 from ..dfsph_passes import (cg_setup, cg_update, clamp_held, continuity_error, dfsph_factor,
-                            direction, fill_image_velocities, push, release_held,
+                            direction, push, release_held,
                             release_negative, speeds, with_images)
 from ..integrate import kick, max_norm2
 from ..kernels import kernel_dw_array, lattice_sum
+from ..walls import image_velocities
 
 CFL_FACTOR = 1.6           # flow CFL = CFL_FACTOR * cfl_number * h / |v|max (0.4 at the default)
 DEFICIENT_FRACTION = 0.6   # the divergence solve leaves out particles with fewer neighbours than
@@ -242,8 +243,8 @@ class DFSPH:
         sim.check_finite(vsum2, "velocities")
         self._vmax2 = vmax2
         # the shared passes of the next step (viscosity) read the images' velocities
-        fill_image_velocities(P.vel, sim.all_pos, n, sim.ghosts.src, *sim.walls.velocity,
-                              sim.all_vel)
+        image_velocities(P.vel, n, sim.ghosts.src, sim.ghosts.code, *sim.walls.velocity,
+                         sim.all_vel)
 
         denom = n * cfg.rest_density
         self._last = {"density_iterations": it_rho, "divergence_iterations": it_div,
@@ -265,7 +266,7 @@ class DFSPH:
         sim = self.sim
         cfg, P = sim.config, sim.particles
         n = P.n
-        vel, rho, pos, src = P.vel, P.rho, sim.all_pos, sim.ghosts.src
+        vel, rho, pos, src, code = P.vel, P.rho, sim.all_pos, sim.ghosts.src, sim.ghosts.code
         rho_c = self._rho_c if self._own_density else rho    # the constraint's density
         nbr, cnt, grad, beta = sim.grid.nbr, sim.grid.count, self._grad, self._beta
         vW, vH = wall_velocity
@@ -282,7 +283,7 @@ class DFSPH:
         q_all, v_all = np.empty(n_all), np.empty((n_all, 2))
 
         def fresh_error():
-            fill_image_velocities(vel, pos, n, src, vW, vH, v_all)
+            image_velocities(vel, n, src, code, vW, vH, v_all)
             continuity_error(v_all, n, rho_c, nbr, cnt, grad, cm, rho0, density, e)
 
         def release(q_rel):
@@ -321,7 +322,7 @@ class DFSPH:
             direction(z, b, p_old, p)
             with_images(p, n, src, q_all)
             push(q_all, n, nbr, cnt, grad, kick_scale, dv, False)      # dv = velocity change of p
-            fill_image_velocities(dv, pos, n, src, 0.0, 0.0, v_all)    # a difference: walls at rest
+            image_velocities(dv, n, src, code, 0.0, 0.0, v_all)    # a difference: walls at rest
             continuity_error(v_all, n, rho, nbr, cnt, grad, -cm, 0.0, False, Ap)
             pap = float(np.dot(p, Ap))
             if not pap > 0.0:
