@@ -18,30 +18,57 @@ def solves_converged(d, cfg):
             and d["divergence_solve_error"] <= cfg.divergence_tolerance)
 
 
-def test_tank_at_rest_holds_hydrostatic_pressure():
-    # The per-step stopping test lets a pressure error act as up to tolerance x H / dt^2
-    # (solvers/dfsph.py); a tight divergence tolerance closes that band, at ~1 iteration/step.
+def test_tank_at_rest_holds_hydrostatic_pressure_at_default_tolerances():
+    # With BK's per-step divergence test a smooth velocity of tolerance x D / dt passes unseen at
+    # rest (0.2 m/s here), and the floor pressure swung 0.2-2.6 x rho0 g D; measured over the
+    # flow horizon (DFSPH.divergence_horizon) the pressure error left is at most about
+    # tolerance x D / (g dt horizon) of rho0 g D.
     depth, g = 1.0, 9.81
     sim = Simulation.from_scene("tank", dx=0.05, solver="dfsph", depth=depth, width=1.0,
-                                height=1.3, divergence_tolerance=1e-5)
+                                height=1.3)
     cfg = sim.config
-    iterations = 0
-    for _ in range(10):
-        sim.advance(0.1)
+    D = sim.n * cfg.dx ** 2 / sim.container[0]
+    floor_p, speeds, iterations = [], [], 0
+    while sim.time < 2.0:
+        sim.step()
         d = sim.diagnostics()
         assert solves_converged(d, cfg)
         assert d["density_error_mean"] < cfg.density_tolerance
-        iterations += d["divergence_iterations_mean"] + d["density_iterations_mean"]
+        iterations += d["divergence_iterations"] + d["density_iterations"]
+        if sim.time > 1.5:
+            y, p = sim.positions[:, 1], sim.pressures
+            floor = y < cfg.dx                  # extrapolated along the hydrostatic gradient
+            floor_p.append(np.mean(p[floor] + cfg.rest_density * g * y[floor]))
+            speeds.append(d["max_speed"])
+            assert np.all(p >= 0.0)
     assert iterations > 0                       # the solves did work, and report it
-    assert d["max_speed"] < 0.01 * math.sqrt(2 * g * depth)
     assert d["wall_corrections"] == 0
-    # floor pressure extrapolated along the hydrostatic gradient: within 1 % of rho0 g D
-    y, p = sim.positions[:, 1], sim.pressures
-    floor = y < cfg.dx
-    D = sim.n * cfg.dx ** 2 / sim.container[0]
-    p_floor = np.mean(p[floor] + cfg.rest_density * g * y[floor])
-    assert p_floor == pytest.approx(cfg.rest_density * g * D, rel=0.01)
-    assert np.all(p >= 0.0)
+    band = cfg.divergence_tolerance * D / (g * d["dt"] * d["divergence_horizon"])
+    assert 0.0 < band < 0.1
+    ratio = np.array(floor_p) / (cfg.rest_density * g * D)
+    assert np.all(np.abs(ratio - 1.0) < band)
+    assert np.mean(ratio) == pytest.approx(1.0, abs=0.01)     # the 1 %
+    assert max(speeds) < 0.03 * math.sqrt(2 * g * depth)
+
+
+def test_a_sparse_idle_particle_does_not_keep_its_pressure():
+    # A pair of drops in the air is idle in the density solve and too sparse for the divergence
+    # solve, so neither solve keeps it: pressure it held used to stay (its exact release was
+    # skipped as negligible) and push it apart again at every warm start.
+    cfg = SimConfig(dx=0.05, solver="dfsph")
+    # the skipped release was judged against the whole liquid: a big pool makes it negligible
+    pool = np.array([(x, y) for x in np.arange(0.025, 4.0, 0.05)
+                     for y in np.arange(0.025, 1.0, 0.05)])
+    drops = np.array([(0.5, 1.5), (0.55, 1.5)])
+    sim = Simulation(cfg, np.vstack([pool, drops]), (4.0, 2.0))
+    i = np.arange(len(pool), sim.n)
+    sim.particles.p[i] = 300.0
+    sim.step()
+    assert np.all(sim.grid.count[i] < sim.solver.min_neighbours)
+    assert np.all(sim.pressures[i] == 0.0)
+    gap = np.diff(sim.velocities[i, 0])[0]
+    sim.step()
+    assert np.diff(sim.velocities[i, 0])[0] == pytest.approx(gap, abs=1e-12)   # no more push
 
 
 def test_tank_with_default_tolerances_converges_every_step():

@@ -82,7 +82,8 @@ class SimConfig:
     density_tolerance: float = _num(1e-3, 1e-6, 0.1, "1",
                                     "DFSPH: mean compression tolerance of the density solve",)
     divergence_tolerance: float = _num(1e-3, 1e-6, 1.0, "1",
-                                       "DFSPH: tolerance of the divergence solve (per unit dt)")
+                                       "DFSPH: mean density change the divergence solve leaves "
+                                       "over the flow CFL step (per step where the flow limits dt)")
     max_iterations: int = _num(100, 1, 10000, "1", "DFSPH: iteration limit of each solve",
                                integer=True)
 
@@ -106,11 +107,16 @@ class SimConfig:
         return self.rest_density * self.dx * self.dx
 
     @property
+    def reference_speed(self) -> float:
+        """sqrt(2 g H_ref) [m/s]: the speed of a liquid falling the scene's reference height."""
+        href = self.reference_height if self.reference_height > 0.0 else 1.0
+        return math.sqrt(2.0 * max(self.gravity, 1e-3) * href)
+
+    @property
     def c0(self) -> float:
         if self.sound_speed > 0.0:
             return self.sound_speed
-        href = self.reference_height if self.reference_height > 0.0 else 1.0
-        return self.sound_speed_factor * math.sqrt(2.0 * max(self.gravity, 1e-3) * href)
+        return self.sound_speed_factor * self.reference_speed
 
     # ---- validation ---------------------------------------------------------------------
     def validate(self) -> None:

@@ -17,7 +17,9 @@ current positions come from the end of the previous step, or from initialise()):
    pressure, compression only where it is not: dfsph_passes);
 4. drift x += dt v* (walls move, particles are clamped: Simulation.drift), neighbours, density
    and DFSPH factor at the new positions;
-5. divergence solve until the mean |D rho/Dt| dt / rho0 is under divergence_tolerance; v = v*.
+5. divergence solve until the mean |D rho/Dt| T / rho0 is under divergence_tolerance, T the flow
+   horizon (divergence_horizon: the flow CFL step, = dt where the flow limits the step); it
+   counts as converged at BK's per-step test (T = dt); v = v*.
 
 Both solves (dfsph_passes.py, formulas there) are conjugate gradients preconditioned with BK's
 DFSPH factor, i.e. Jacobi-preconditioned, matrix-free and parallel, with the same two pair
@@ -49,13 +51,19 @@ correction keeps loading it: measured on the dam break (dx = 0.1 m, 0.15 s), mec
 +0.2 % at near_pressure = 0.05 but +52 % at 1 and at 10, even with the step cut to near-
 pressure's own CFL (WCSPH: +1.2 % at 10).
 
-Tolerances: the defaults (0.1 %) hold the mean density error, but the stopping test is per step,
-so a pressure error that changes the density by less than the tolerance in one step is never
-corrected: it acts as an acceleration of up to tolerance x H / dt^2 (4 g for a 1 m tank at
-dt = 5 ms) and a tank at rest keeps bouncing (measured at dx = 0.04 m: floor pressure 0.4-5 x
-rho0 g H, 0.34 m/s). divergence_tolerance = 1e-5 closes that band at about one divergence
-iteration per step (floor pressure within 0.4 %), but costs 60-100 iterations per step in a
-violent flow; docs/dfsph.md has the numbers.
+Tolerances: BK's stopping test for the divergence solve is per step, mean |D rho/Dt| dt / rho0
+under the tolerance. Where dt_max, not the flow, limits the step (a slow or resting liquid), that
+test lets a smooth velocity of tolerance x depth / dt pass unseen (0.2 m/s in a 1 m tank at
+dt = 5 ms), the density solve then has to catch the drift every step, and a tank "at rest" kept
+bouncing at 0.2-0.3 m/s with its floor pressure swinging 0.1-2.5 x rho0 g H (measured). So the
+error is measured over the flow horizon T = cfl h / |v|max instead: the density change the
+remaining divergence makes while the flow moves its CFL distance. Where the flow limits the step
+T = dt and nothing changes (dam break: same iterations and wall time); at rest T grows until
+|v|max reaches REST_SPEED_FRACTION of sqrt(2 g H_ref), 100 x dt in a 1 m tank at dx = 0.04 m,
+and the tank holds its floor pressure within 1-3 % at every step at about one divergence
+iteration per step. The solve counts as converged at BK's per-step level, and keeps the best
+accepted iterate while it aims lower (CG with an active set is not monotone), so the tighter aim
+never makes a step worse or raises a warning that BK's test would not.
 
 Non-convergence: a solve that stops at max_iterations is counted in diagnostics()
 ("nonconverged_solves", "solver_converged") and reported by a DFSPHConvergenceWarning at most once
@@ -81,6 +89,12 @@ DEFICIENT_FRACTION = 0.6   # the divergence solve leaves out particles with fewe
 RELEASE_FRACTION = 0.1     # pressure to release is released exactly when its effect on the
                            # density exceeds this fraction of the tolerance, else clamped
 WARN_INTERVAL = 1.0        # simulated seconds between two non-convergence warnings
+MAX_COMPRESSION_RATIO = 50 # the density solve also iterates while one particle is predicted
+                           # compressed by more than this x density_tolerance (5 % at the
+                           # default): the mean alone let a particle reach 19 % against a wall
+                           # in a 2 m drop (sph_bench stress, TEST scale)
+REST_SPEED_FRACTION = 0.01 # below this fraction of sqrt(2 g H_ref), speeds no longer tighten
+                           # the divergence solve (divergence_horizon)
 _EMPTY = np.zeros(0)
 
 
@@ -151,8 +165,9 @@ class DFSPH:
         self._beta = np.zeros(0)
         self._last = {"density_iterations": 0, "divergence_iterations": 0,
                       "density_solve_error": 0.0, "density_solve_compression": 0.0,
-                      "divergence_solve_error": 0.0, "density_converged": True,
-                      "divergence_converged": True}
+                      "density_solve_max_compression": 0.0, "divergence_solve_error": 0.0,
+                      "divergence_solve_error_flow": 0.0, "divergence_horizon": 0.0,
+                      "density_converged": True, "divergence_converged": True}
         self._window = _Window()
         self.total_nonconverged = 0
         self._unreported = 0
@@ -213,6 +228,7 @@ class DFSPH:
         P, cfg = sim.particles, sim.config
         self._nonpressure()
         self._np_token = None
+        horizon = self.divergence_horizon(dt)
 
         # 2. v* = v + dt (a_np + a_AV + a_p(warm start))
         acc = P.acc.copy()
@@ -225,19 +241,23 @@ class DFSPH:
         n = P.n
         it_rho, res, comp, ok_rho = self._cg(
             True, dt, _EMPTY, P.p, sim.walls.velocity_for(dt),
-            cfg.density_tolerance * n * cfg.rest_density, 0)
+            cfg.density_tolerance * n * cfg.rest_density, 0,
+            max_error=MAX_COMPRESSION_RATIO * cfg.density_tolerance * cfg.rest_density)
+        max_compression = self._max_error / cfg.rest_density
 
         # 4. drift, neighbours, density and factor at the new positions
         sim.drift(dt)
         sim.update_neighbours()
         self._density_and_factor()
 
-        # 5. divergence solve; its pressure is then folded into the step's pressure
+        # 5. divergence solve, aiming at the tolerance per flow horizon and converged at the
+        # tolerance per step (BK's test); its pressure is then folded into the step's pressure
         n = P.n
         pv = np.zeros(n)
+        per_step = cfg.divergence_tolerance * n * cfg.rest_density / dt
         it_div, res_v, _, ok_div = self._cg(
-            False, dt, P.p, pv, sim.walls.velocity,
-            cfg.divergence_tolerance * n * cfg.rest_density / dt, self.min_neighbours)
+            False, dt, P.p, pv, sim.walls.velocity, per_step * dt / horizon, self.min_neighbours,
+            accept_sum=per_step)
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
         vmax2, vsum2 = speeds(P.vel)
         sim.check_finite(vsum2, "velocities")
@@ -249,7 +269,10 @@ class DFSPH:
         denom = n * cfg.rest_density
         self._last = {"density_iterations": it_rho, "divergence_iterations": it_div,
                       "density_solve_error": res / denom, "density_solve_compression": comp / denom,
-                      "divergence_solve_error": res_v / denom * dt, "density_converged": ok_rho,
+                      "density_solve_max_compression": max_compression,
+                      "divergence_solve_error": res_v / denom * dt,
+                      "divergence_solve_error_flow": res_v / denom * horizon,
+                      "divergence_horizon": horizon, "density_converged": ok_rho,
                       "divergence_converged": ok_div}
         self._window.add(it_rho, it_div, ok_rho, ok_div)
         failed = (not ok_rho) + (not ok_div)
@@ -258,11 +281,24 @@ class DFSPH:
             self._unreported += failed
             self._maybe_warn()
 
-    def _cg(self, density, dt, P_base, P_acc, wall_velocity, tol_sum, min_neighbours):
+    def divergence_horizon(self, dt: float) -> float:
+        """The time over which the divergence solve's error is measured [s]: the flow CFL step
+        cfl h / |v|max, never shorter than dt and with |v|max at least REST_SPEED_FRACTION of
+        the scene's reference speed sqrt(2 g H_ref). Where the flow limits the step this is dt,
+        BK's per-step test; where dt_max does (a slow or resting liquid), a per-step test would
+        let a smooth velocity of tolerance x depth / dt pass unseen (0.2 m/s in a 1 m tank)."""
+        cfg = self.sim.config
+        v = max(math.sqrt(self._vmax2), REST_SPEED_FRACTION * cfg.reference_speed)
+        return max(dt, self.cfl * cfg.h / v)
+
+    def _cg(self, density, dt, P_base, P_acc, wall_velocity, tol_sum, min_neighbours,
+            accept_sum=None, max_error=0.0):
         """Jacobi-preconditioned conjugate gradients for one solve (density: the predicted
         compression, else the compression rate) on the particle velocities, accumulating the
         pressure into P_acc (the held pressure is P_base + P_acc, kept >= 0 by the active set,
-        dfsph_passes). Returns (iterations, residual sum, compression sum, converged)."""
+        dfsph_passes). Iterates until the residual is under tol_sum and no particle's error is
+        over max_error (0: no cap); converged means a residual under accept_sum (default
+        tol_sum) at the end. Returns (iterations, residual sum, compression sum, converged)."""
         sim = self.sim
         cfg, P = sim.config, sim.particles
         n = P.n
@@ -317,7 +353,16 @@ class DFSPH:
         it = 0
         b = 0.0
         neg = 0
-        while res > tol_sum and it < cfg.max_iterations and rz > 0.0:
+        # beyond the acceptance level (a tighter aim, or the cap on one particle's compression)
+        # the best accepted iterate is kept: CG with an active set is not monotone, and 100
+        # iterations aiming lower once ended at 1.4 x the acceptance level
+        accept = tol_sum if accept_sum is None else accept_sum
+        best = None
+
+        def capped():
+            return max_error > 0.0 and n > 0 and float(e.max()) > max_error
+
+        while (res > tol_sum or capped()) and it < cfg.max_iterations and rz > 0.0:
             p, p_old = p_old, p
             direction(z, b, p_old, p)
             with_images(p, n, src, q_all)
@@ -334,7 +379,7 @@ class DFSPH:
             res = res_a + res_i + self._held_res
             it += 1
             b = rz / rz_old
-            if res_a <= tol_sum or res_i > res_a:
+            if (res_a <= tol_sum and not capped()) or res_i > res_a:
                 # converged on the active set, or idle particles got compressed: project the
                 # pressure onto p >= 0 and go on with the active set of the current state
                 if neg:
@@ -342,11 +387,26 @@ class DFSPH:
                     neg = 0
                 rz, res, comp = setup()
                 b = 0.0
+            if not neg and res <= accept and (best is None or res < best[0]):
+                best = (res, comp, vel.copy(), P_acc.copy())
         if neg:
             project()
             rz, res, comp = setup()
+        if best is not None and res > best[0]:
+            res, comp = best[0], best[1]
+            vel[:] = best[2]
+            P_acc[:] = best[3]
+            fresh_error()
+        self._max_error = float(e.max()) if n else 0.0     # diagnostics (the density solve's)
+        if density:
+            # a particle idle here and too sparse for the divergence solve is kept by neither
+            # solve: pressure it holds (too small to release exactly) would push it again at
+            # every warm start (a surface particle at a wall kept 279 Pa for 20 steps and was
+            # thrown out at 0.77 m/s), so it leaves the bookkeeping
+            cg_setup(e, beta, rho, P_base, P_acc, cnt, min_neighbours, cdt, active, q, z)
+            P_acc[(active == 0) & (cnt < self.min_neighbours)] = 0.0
         sim.check_finite(res, "velocities")
-        return it, res, comp, bool(res <= tol_sum)
+        return it, res, comp, bool(res <= (tol_sum if accept_sum is None else accept_sum))
 
     # ---- shared pieces ------------------------------------------------------------------------
     def _density_and_factor(self) -> None:
