@@ -191,13 +191,15 @@ def cg_update(alpha, p, dv, Ap, e, vel, rho, P_base, P, active, beta, count, min
               cdt, z):
     """One CG step of length alpha along p: v += alpha dv, P += rho^2 alpha p (the pressure
     held), e -= alpha Ap, z = the preconditioned residual. Returns (r.z, active residual, idle
-    compression, compression, number of active particles whose held pressure went negative)."""
+    compression, compression, number of active particles whose held pressure went negative,
+    largest e)."""
     base = P_base.shape[0] > 0
     rz = 0.0
     res_a = 0.0
     res_i = 0.0
     comp = 0.0
     neg = 0
+    emax = -math.inf
     for i in prange(count.shape[0]):
         vel[i, 0] += alpha * dv[i, 0]
         vel[i, 1] += alpha * dv[i, 1]
@@ -214,7 +216,8 @@ def cg_update(alpha, p, dv, Ap, e, vel, rho, P_base, P, active, beta, count, min
         elif count[i] >= min_neighbours:
             res_i += max(ei, 0.0)
         comp += max(ei, 0.0)
-    return rz, res_a, res_i, comp, neg
+        emax = max(emax, ei)
+    return rz, res_a, res_i, comp, neg, emax
 
 
 @njit(parallel=True, **JIT)

@@ -93,6 +93,8 @@ MAX_COMPRESSION_RATIO = 50 # the density solve also iterates while one particle 
                            # compressed by more than this x density_tolerance (5 % at the
                            # default): the mean alone let a particle reach 19 % against a wall
                            # in a 2 m drop (sph_bench stress, TEST scale)
+AIM_GROWTH = 1.1           # after a divergence solve that missed its aim the horizon is cut (to
+                           # dt if BK's test rejected it), then may grow by this factor per step
 REST_SPEED_FRACTION = 0.01 # below this fraction of sqrt(2 g H_ref), speeds no longer tighten
                            # the divergence solve (divergence_horizon)
 _EMPTY = np.zeros(0)
@@ -169,6 +171,7 @@ class DFSPH:
                       "divergence_solve_error_flow": 0.0, "divergence_horizon": 0.0,
                       "density_converged": True, "divergence_converged": True}
         self._window = _Window()
+        self._aim = 1e9              # the horizon's cap in steps (divergence_horizon)
         self.total_nonconverged = 0
         self._unreported = 0
         self._warned_at = -math.inf
@@ -255,8 +258,9 @@ class DFSPH:
         n = P.n
         pv = np.zeros(n)
         per_step = cfg.divergence_tolerance * n * cfg.rest_density / dt
+        aim = per_step * dt / horizon
         it_div, res_v, _, ok_div = self._cg(
-            False, dt, P.p, pv, sim.walls.velocity, per_step * dt / horizon, self.min_neighbours,
+            False, dt, P.p, pv, sim.walls.velocity, aim, self.min_neighbours,
             accept_sum=per_step)
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
         vmax2, vsum2 = speeds(P.vel)
@@ -275,6 +279,14 @@ class DFSPH:
                       "divergence_horizon": horizon, "density_converged": ok_rho,
                       "divergence_converged": ok_div}
         self._window.add(it_rho, it_div, ok_rho, ok_div)
+        # an aim the solve cannot reach costs max_iterations per step (at dt = 10 ms, dx = 0.02 m,
+        # half the steps): missed, the horizon's cap drops to a quarter; rejected, to dt
+        if not ok_div:
+            self._aim = 1.0
+        elif res_v > aim:
+            self._aim = max(1.0, 0.25 * horizon / dt)
+        else:
+            self._aim = min(self._aim * AIM_GROWTH, 1e9)
         failed = (not ok_rho) + (not ok_div)
         if failed:
             self.total_nonconverged += failed
@@ -289,7 +301,7 @@ class DFSPH:
         let a smooth velocity of tolerance x depth / dt pass unseen (0.2 m/s in a 1 m tank)."""
         cfg = self.sim.config
         v = max(math.sqrt(self._vmax2), REST_SPEED_FRACTION * cfg.reference_speed)
-        return max(dt, self.cfl * cfg.h / v)
+        return min(max(dt, self.cfl * cfg.h / v), self._aim * dt)
 
     def _cg(self, density, dt, P_base, P_acc, wall_velocity, tol_sum, min_neighbours,
             accept_sum=None, max_error=0.0):
@@ -318,9 +330,13 @@ class DFSPH:
         n_all = pos.shape[0]
         q_all, v_all = np.empty(n_all), np.empty((n_all, 2))
 
+        emax = 0.0                  # largest e (the cap on one particle's compression)
+
         def fresh_error():
+            nonlocal emax
             image_velocities(vel, n, src, code, vW, vH, v_all)
             continuity_error(v_all, n, rho_c, nbr, cnt, grad, cm, rho0, density, e)
+            emax = float(e.max()) if n else 0.0
 
         def release(q_rel):
             with_images(q_rel, n, src, q_all)
@@ -353,16 +369,24 @@ class DFSPH:
         it = 0
         b = 0.0
         neg = 0
-        # beyond the acceptance level (a tighter aim, or the cap on one particle's compression)
+        # Beyond the acceptance level (a tighter aim, or the cap on one particle's compression)
         # the best accepted iterate is kept: CG with an active set is not monotone, and 100
-        # iterations aiming lower once ended at 1.4 x the acceptance level
+        # iterations aiming lower once ended at 1.4 x the acceptance level.
         accept = tol_sum if accept_sum is None else accept_sum
         best = None
 
-        def capped():
-            return max_error > 0.0 and n > 0 and float(e.max()) > max_error
+        def go_on():
+            return (res > tol_sum or (max_error > 0.0 and emax > max_error)) \
+                and it < cfg.max_iterations and rz > 0.0
 
-        while (res > tol_sum or capped()) and it < cfg.max_iterations and rz > 0.0:
+        def keep():
+            """Snapshot an accepted state that CG is about to leave."""
+            nonlocal best
+            if not neg and res <= accept and (best is None or res < best[0]) and go_on():
+                best = (res, comp, vel.copy(), P_acc.copy())
+
+        keep()
+        while go_on():
             p, p_old = p_old, p
             direction(z, b, p_old, p)
             with_images(p, n, src, q_all)
@@ -373,13 +397,14 @@ class DFSPH:
             if not pap > 0.0:
                 break
             rz_old = rz
-            rz, res_a, res_i, comp, neg = cg_update(rz / pap, p, dv, Ap, e, vel, rho, P_base,
-                                                    P_acc, active, beta, cnt, min_neighbours,
-                                                    cdt, z)
+            rz, res_a, res_i, comp, neg, emax = cg_update(rz / pap, p, dv, Ap, e, vel, rho,
+                                                          P_base, P_acc, active, beta, cnt,
+                                                          min_neighbours, cdt, z)
             res = res_a + res_i + self._held_res
             it += 1
             b = rz / rz_old
-            if (res_a <= tol_sum and not capped()) or res_i > res_a:
+            if (res_a <= tol_sum and not (max_error > 0.0 and emax > max_error)) \
+                    or res_i > res_a:
                 # converged on the active set, or idle particles got compressed: project the
                 # pressure onto p >= 0 and go on with the active set of the current state
                 if neg:
@@ -387,8 +412,7 @@ class DFSPH:
                     neg = 0
                 rz, res, comp = setup()
                 b = 0.0
-            if not neg and res <= accept and (best is None or res < best[0]):
-                best = (res, comp, vel.copy(), P_acc.copy())
+            keep()
         if neg:
             project()
             rz, res, comp = setup()
@@ -397,13 +421,12 @@ class DFSPH:
             vel[:] = best[2]
             P_acc[:] = best[3]
             fresh_error()
-        self._max_error = float(e.max()) if n else 0.0     # diagnostics (the density solve's)
+        self._max_error = emax           # diagnostics (the density solve's)
         if density:
             # a particle idle here and too sparse for the divergence solve is kept by neither
             # solve: pressure it holds (too small to release exactly) would push it again at
             # every warm start (a surface particle at a wall kept 279 Pa for 20 steps and was
-            # thrown out at 0.77 m/s), so it leaves the bookkeeping
-            cg_setup(e, beta, rho, P_base, P_acc, cnt, min_neighbours, cdt, active, q, z)
+            # thrown out at 0.77 m/s), so it leaves the bookkeeping (idle: in the last set-up)
             P_acc[(active == 0) & (cnt < self.min_neighbours)] = 0.0
         sim.check_finite(res, "velocities")
         return it, res, comp, bool(res <= (tol_sum if accept_sum is None else accept_sum))
