@@ -18,14 +18,14 @@ def solves_converged(d, cfg):
             and d["divergence_solve_error"] <= cfg.divergence_tolerance)
 
 
-def test_tank_at_rest_holds_hydrostatic_pressure_at_default_tolerances():
+def test_tank_at_rest_holds_hydrostatic_pressure_with_the_flow_horizon():
     # With BK's per-step divergence test a smooth velocity of tolerance x D / dt passes unseen at
     # rest (0.2 m/s here), and the floor pressure swung 0.2-2.6 x rho0 g D; measured over the
-    # flow horizon (DFSPH.divergence_horizon) the pressure error left is at most about
-    # tolerance x D / (g dt horizon) of rho0 g D.
+    # flow horizon (divergence_horizon) the pressure error left is at most about
+    # tolerance x D / (g dt horizon) of rho0 g D, at the default tolerances.
     depth, g = 1.0, 9.81
     sim = Simulation.from_scene("tank", dx=0.05, solver="dfsph", depth=depth, width=1.0,
-                                height=1.3)
+                                height=1.3, divergence_horizon=True)
     cfg = sim.config
     D = sim.n * cfg.dx ** 2 / sim.container[0]
     floor_p, speeds, iterations = [], [], 0
@@ -78,6 +78,7 @@ def test_tank_with_default_tolerances_converges_every_step():
         sim.advance(0.1)
         d = sim.diagnostics()
         assert solves_converged(d, sim.config)
+        assert d["divergence_horizon"] == d["dt"]          # BK's per-step test by default
         assert d["density_error_mean"] < sim.config.density_tolerance
 
 

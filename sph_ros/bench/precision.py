@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sph_ros.core import Simulation
+from sph_ros.core import SimConfig, Simulation
 from sph_ros.core.config import KERNELS, SOLVERS
 
 from . import experiments, gauges, machine, report
@@ -70,14 +70,14 @@ def dam_break(solver: str, kernel: str, dx: float, policy: Policy, max_wall_s: f
 
 
 def hydrostatics(solver: str, kernel: str, dx: float, policy: Policy, settle: float,
-                 max_wall_s: float) -> dict:
+                 max_wall_s: float, **options) -> dict:
     sim = Simulation.from_scene("tank", dx=dx, solver=solver, kernel=kernel, **policy.config(),
-                                **TANK)
+                                **options, **TANK)
     cfg = sim.config
     depth = sim.n * dx * dx / sim.container[0]          # rest depth of the liquid actually there
     p_ref = cfg.rest_density * cfg.gravity * depth
     times = np.arange(2.0 * settle / 3.0, settle + 1e-9, 0.05)
-    label = f"tank {solver}/{kernel} dx={dx:g} {policy.name}"
+    label = f"tank {solver}/{kernel} dx={dx:g} {policy.name}" + "".join(f" {k}" for k in options)
     rec = run(sim, label, duration=settle, sample_times=times, progress=Progress(label),
               observe=lambda s: {"p_floor": gauges.floor_pressure(
                   s.positions, s.pressures, cfg.rest_density, cfg.gravity, dx)},
@@ -145,6 +145,14 @@ def benchmark(plan: Plan) -> dict:
                                       "policy": policy.name,
                                       **hydrostatics(solver, kernel, dx, policy, plan.settle,
                                                      plan.max_wall_s)})
+        if solver == "dfsph":
+            # the option for liquids that should come to rest (docs/dfsph.md, "Tolerances")
+            kernel = SimConfig().kernel
+            for dx in plan.dx:
+                tank_rows.append({"solver": "dfsph+horizon", "kernel": kernel, "dx": dx,
+                                  "policy": DEFAULT_POLICY.name,
+                                  **hydrostatics(solver, kernel, dx, DEFAULT_POLICY, plan.settle,
+                                                 plan.max_wall_s, divergence_horizon=True)})
     return {"dam_break": dam_rows, "hydrostatics": tank_rows, "skipped": skipped}
 
 

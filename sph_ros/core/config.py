@@ -82,8 +82,11 @@ class SimConfig:
     density_tolerance: float = _num(1e-3, 1e-6, 0.1, "1",
                                     "DFSPH: mean compression tolerance of the density solve",)
     divergence_tolerance: float = _num(1e-3, 1e-6, 1.0, "1",
-                                       "DFSPH: mean density change the divergence solve leaves "
-                                       "over the flow CFL step (per step where the flow limits dt)")
+                                       "DFSPH: tolerance of the divergence solve (per unit dt, "
+                                       "or per flow CFL step with divergence_horizon)")
+    divergence_horizon: bool = _flag(False, "DFSPH: measure the divergence error over the flow "
+                                     "CFL step, not dt, so a liquid at rest comes to rest "
+                                     "(tested at dx 0.02-0.08 m; see docs/dfsph.md)")
     max_iterations: int = _num(100, 1, 10000, "1", "DFSPH: iteration limit of each solve",
                                integer=True)
 

@@ -17,9 +17,9 @@ current positions come from the end of the previous step, or from initialise()):
    pressure, compression only where it is not: dfsph_passes);
 4. drift x += dt v* (walls move, particles are clamped: Simulation.drift), neighbours, density
    and DFSPH factor at the new positions;
-5. divergence solve until the mean |D rho/Dt| T / rho0 is under divergence_tolerance, T the flow
-   horizon (divergence_horizon: the flow CFL step, = dt where the flow limits the step); it
-   counts as converged at BK's per-step test (T = dt); v = v*.
+5. divergence solve until the mean |D rho/Dt| T / rho0 is under divergence_tolerance, T = dt
+   (BK) or, with divergence_horizon, the flow CFL step (= dt where the flow limits the step; it
+   then counts as converged at BK's per-step test); v = v*.
 
 Both solves (dfsph_passes.py, formulas there) are conjugate gradients preconditioned with BK's
 DFSPH factor, i.e. Jacobi-preconditioned, matrix-free and parallel, with the same two pair
@@ -54,16 +54,18 @@ pressure's own CFL (WCSPH: +1.2 % at 10).
 Tolerances: BK's stopping test for the divergence solve is per step, mean |D rho/Dt| dt / rho0
 under the tolerance. Where dt_max, not the flow, limits the step (a slow or resting liquid), that
 test lets a smooth velocity of tolerance x depth / dt pass unseen (0.2 m/s in a 1 m tank at
-dt = 5 ms), the density solve then has to catch the drift every step, and a tank "at rest" kept
-bouncing at 0.2-0.3 m/s with its floor pressure swinging 0.1-2.5 x rho0 g H (measured). So the
-error is measured over the flow horizon T = cfl h / |v|max instead: the density change the
-remaining divergence makes while the flow moves its CFL distance. Where the flow limits the step
-T = dt and nothing changes (dam break: same iterations and wall time); at rest T grows until
-|v|max reaches REST_SPEED_FRACTION of sqrt(2 g H_ref), 100 x dt in a 1 m tank at dx = 0.04 m,
-and the tank holds its floor pressure within 1-3 % at every step at about one divergence
-iteration per step. The solve counts as converged at BK's per-step level, and keeps the best
-accepted iterate while it aims lower (CG with an active set is not monotone), so the tighter aim
-never makes a step worse or raises a warning that BK's test would not.
+dt = 5 ms): a tank "at rest" keeps moving at 0.2-0.3 m/s and its floor pressure swings 0.1-2.5 x
+rho0 g H between steps (measured). The option divergence_horizon measures the error over the
+flow horizon T = cfl h / |v|max instead (divergence_horizon()): the density change the remaining
+divergence makes while the flow moves its CFL distance. Where the flow limits the step T = dt
+and nothing changes (dam break: same iterations and wall time); at rest T grows until |v|max
+reaches REST_SPEED_FRACTION of sqrt(2 g H_ref), and tanks at dx 0.02-0.08 m hold their floor
+pressure within 0.3 % at about one divergence iteration per step. The solve counts as converged
+at BK's per-step level and keeps the best accepted iterate while it aims lower (CG with an active
+set is not monotone); where the aim is out of reach (dt_max = 10 ms at dx = 0.02 m) the horizon
+backs off after each miss (AIM_GROWTH). It is not the default: at dx = 0.01 m (100 rows) CG
+needs 30-50 iterations per step for the tighter aim, the liquid does not come to rest, and one
+run blew up (docs/dfsph.md).
 
 Non-convergence: a solve that stops at max_iterations is counted in diagnostics()
 ("nonconverged_solves", "solver_converged") and reported by a DFSPHConvergenceWarning at most once
@@ -294,12 +296,15 @@ class DFSPH:
             self._maybe_warn()
 
     def divergence_horizon(self, dt: float) -> float:
-        """The time over which the divergence solve's error is measured [s]: the flow CFL step
-        cfl h / |v|max, never shorter than dt and with |v|max at least REST_SPEED_FRACTION of
-        the scene's reference speed sqrt(2 g H_ref). Where the flow limits the step this is dt,
+        """The time over which the divergence solve's error is measured [s]: dt (BK), or with
+        divergence_horizon the flow CFL step cfl h / |v|max, never shorter than dt, with |v|max
+        at least REST_SPEED_FRACTION of the scene's reference speed sqrt(2 g H_ref) and capped
+        after missed aims (AIM_GROWTH). Where the flow limits the step this is dt,
         BK's per-step test; where dt_max does (a slow or resting liquid), a per-step test would
         let a smooth velocity of tolerance x depth / dt pass unseen (0.2 m/s in a 1 m tank)."""
         cfg = self.sim.config
+        if not cfg.divergence_horizon:
+            return dt
         v = max(math.sqrt(self._vmax2), REST_SPEED_FRACTION * cfg.reference_speed)
         return min(max(dt, self.cfl * cfg.h / v), self._aim * dt)
 
