@@ -332,9 +332,11 @@ def main(args=None):
         with rclpy.init(args=args), SphSim() as node:
             try:
                 rclpy.spin(node)
-            except _rclpy.RCLError:
-                # SIGTERM can shut the context down between two waits of the executor, which
-                # then fails to build its wait set (seen once in the process tests): a shutdown
+            except (_rclpy.RCLError, RuntimeError):
+                # a signal can shut the context down while the executor waits or takes: it then
+                # fails to build its wait set (RCLError) or to take a message ("Unable to
+                # convert call argument", RuntimeError; each seen in the process tests). That is
+                # a shutdown, not an error, once the context is no longer ok.
                 if node.context.ok():
                     raise
     except (KeyboardInterrupt, ExternalShutdownException):

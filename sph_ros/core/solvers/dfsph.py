@@ -255,8 +255,9 @@ class DFSPH:
         sim.update_neighbours()
         self._density_and_factor()
 
-        # 5. divergence solve, aiming at the tolerance per flow horizon and converged at the
-        # tolerance per step (BK's test); its pressure is then folded into the step's pressure
+        # 5. divergence solve, converged at the tolerance per step (BK's test) and, with
+        # divergence_horizon, aiming at it per flow horizon; its pressure is then folded into
+        # the step's pressure
         n = P.n
         pv = np.zeros(n)
         per_step = cfg.divergence_tolerance * n * cfg.rest_density / dt
@@ -298,10 +299,10 @@ class DFSPH:
     def divergence_horizon(self, dt: float) -> float:
         """The time over which the divergence solve's error is measured [s]: dt (BK), or with
         divergence_horizon the flow CFL step cfl h / |v|max, never shorter than dt, with |v|max
-        at least REST_SPEED_FRACTION of the scene's reference speed sqrt(2 g H_ref) and capped
-        after missed aims (AIM_GROWTH). Where the flow limits the step this is dt,
-        BK's per-step test; where dt_max does (a slow or resting liquid), a per-step test would
-        let a smooth velocity of tolerance x depth / dt pass unseen (0.2 m/s in a 1 m tank)."""
+        at least REST_SPEED_FRACTION of the scene's reference speed sqrt(2 g H_ref), capped
+        after missed aims (AIM_GROWTH). Where the flow limits the step this is dt, BK's
+        per-step test; where dt_max does (a slow or resting liquid), a per-step test lets a
+        smooth velocity of tolerance x depth / dt pass unseen (0.2 m/s in a 1 m tank)."""
         cfg = self.sim.config
         if not cfg.divergence_horizon:
             return dt
@@ -426,7 +427,7 @@ class DFSPH:
             vel[:] = best[2]
             P_acc[:] = best[3]
             fresh_error()
-        self._max_error = emax           # diagnostics (the density solve's)
+        self._max_error = emax           # for the diagnostics (read after the density solve)
         if density:
             # a particle idle here and too sparse for the divergence solve is kept by neither
             # solve: pressure it holds (too small to release exactly) would push it again at
@@ -434,7 +435,7 @@ class DFSPH:
             # thrown out at 0.77 m/s), so it leaves the bookkeeping (idle: in the last set-up)
             P_acc[(active == 0) & (cnt < self.min_neighbours)] = 0.0
         sim.check_finite(res, "velocities")
-        return it, res, comp, bool(res <= (tol_sum if accept_sum is None else accept_sum))
+        return it, res, comp, bool(res <= accept)
 
     # ---- shared pieces ------------------------------------------------------------------------
     def _density_and_factor(self) -> None:
