@@ -248,3 +248,25 @@ def test_a_very_viscous_liquid_creates_no_energy():
         sim.advance(0.01)
         most = max(most, energy())
     assert most <= e0 + 0.02 * abs(e0)
+
+
+def test_the_flow_horizon_backs_off_where_its_aim_is_out_of_reach():
+    # With too few iterations to reach the tighter aim, every miss must cut the horizon to a
+    # quarter (in steps) or to dt, so an unreachable aim cannot cost max_iterations every step.
+    sim = Simulation.from_scene("tank", dx=0.05, solver="dfsph", depth=1.0, width=1.0,
+                                height=1.3, divergence_horizon=True, max_iterations=3)
+    tol = sim.config.divergence_tolerance
+    previous, misses = None, 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DFSPHConvergenceWarning)
+        for _ in range(200):
+            sim.step()
+            d = sim.diagnostics()
+            if previous is not None and previous["divergence_solve_error_flow"] > tol:
+                misses += 1
+                cap = max(1.0, 0.25 * previous["divergence_horizon"] / previous["dt"])
+                assert d["divergence_horizon"] <= cap * d["dt"] * (1.0 + 1e-9)
+            assert d["divergence_horizon"] >= d["dt"]
+            previous = d
+    assert misses > 0
+    assert inside(sim)
