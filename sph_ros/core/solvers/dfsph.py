@@ -244,11 +244,10 @@ class DFSPH:
 
         # 3. constant-density solve; the images move with the wall velocity of the coming drift
         n = P.n
-        it_rho, res, comp, ok_rho = self._cg(
+        it_rho, res, comp, ok_rho, e_max = self._cg(
             True, dt, _EMPTY, P.p, sim.walls.velocity_for(dt),
             cfg.density_tolerance * n * cfg.rest_density, 0,
             max_error=MAX_COMPRESSION_RATIO * cfg.density_tolerance * cfg.rest_density)
-        max_compression = self._max_error / cfg.rest_density
 
         # 4. drift, neighbours, density and factor at the new positions
         sim.drift(dt)
@@ -262,7 +261,7 @@ class DFSPH:
         pv = np.zeros(n)
         per_step = cfg.divergence_tolerance * n * cfg.rest_density / dt
         aim = per_step * dt / horizon
-        it_div, res_v, _, ok_div = self._cg(
+        it_div, res_v, _, ok_div, _ = self._cg(
             False, dt, P.p, pv, sim.walls.velocity, aim, self.min_neighbours,
             accept_sum=per_step)
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
@@ -276,7 +275,7 @@ class DFSPH:
         denom = n * cfg.rest_density
         self._last = {"density_iterations": it_rho, "divergence_iterations": it_div,
                       "density_solve_error": res / denom, "density_solve_compression": comp / denom,
-                      "density_solve_max_compression": max_compression,
+                      "density_solve_max_compression": e_max / cfg.rest_density,
                       "divergence_solve_error": res_v / denom * dt,
                       "divergence_solve_error_flow": res_v / denom * horizon,
                       "divergence_horizon": horizon, "density_converged": ok_rho,
@@ -316,7 +315,8 @@ class DFSPH:
         pressure into P_acc (the held pressure is P_base + P_acc, kept >= 0 by the active set,
         dfsph_passes). Iterates until the residual is under tol_sum and no particle's error is
         over max_error (0: no cap); converged means a residual under accept_sum (default
-        tol_sum) at the end. Returns (iterations, residual sum, compression sum, converged)."""
+        tol_sum) at the end. Returns (iterations, residual sum, compression sum, converged,
+        largest error of one particle)."""
         sim = self.sim
         cfg, P = sim.config, sim.particles
         n = P.n
@@ -381,9 +381,11 @@ class DFSPH:
         accept = tol_sum if accept_sum is None else accept_sum
         best = None
 
+        def capped():
+            return max_error > 0.0 and emax > max_error
+
         def go_on():
-            return (res > tol_sum or (max_error > 0.0 and emax > max_error)) \
-                and it < cfg.max_iterations and rz > 0.0
+            return (res > tol_sum or capped()) and it < cfg.max_iterations and rz > 0.0
 
         def keep():
             """Snapshot an accepted state that CG is about to leave."""
@@ -409,8 +411,7 @@ class DFSPH:
             res = res_a + res_i + self._held_res
             it += 1
             b = rz / rz_old
-            if (res_a <= tol_sum and not (max_error > 0.0 and emax > max_error)) \
-                    or res_i > res_a:
+            if (res_a <= tol_sum and not capped()) or res_i > res_a:
                 # converged on the active set, or idle particles got compressed: project the
                 # pressure onto p >= 0 and go on with the active set of the current state
                 if neg:
@@ -427,7 +428,6 @@ class DFSPH:
             vel[:] = best[2]
             P_acc[:] = best[3]
             fresh_error()
-        self._max_error = emax           # for the diagnostics (read after the density solve)
         if density:
             # a particle idle here and too sparse for the divergence solve is kept by neither
             # solve: pressure it holds (too small to release exactly) would push it again at
@@ -435,7 +435,7 @@ class DFSPH:
             # thrown out at 0.77 m/s), so it leaves the bookkeeping (idle: in the last set-up)
             P_acc[(active == 0) & (cnt < self.min_neighbours)] = 0.0
         sim.check_finite(res, "velocities")
-        return it, res, comp, bool(res <= accept)
+        return it, res, comp, bool(res <= accept), emax
 
     # ---- shared pieces ------------------------------------------------------------------------
     def _density_and_factor(self) -> None:
