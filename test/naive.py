@@ -40,7 +40,8 @@ def density(pos, images, mass, kid, R, lattice):
 def pressure_acceleration(pos, rho, p, images, img_rho, img_p, mass, kid, R,
                           vel=None, img_vel=None, h=1.0, alpha=0.0, c0=0.0, nu=0.0):
     """a_i = -sum_j m (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) dW/dr r_ij/|r_ij| over fluid and
-    images, Pi_ij = -alpha c0 h (v_ij.r_ij)/(r^2 + 0.01 h^2) / rho_avg for approaching pairs,
+    images, Pi_ij = -alpha c0 h (v_ij.r_ij)/(r^2 + 0.01 h^2) / rho_avg for approaching pairs
+    (alpha: one value, or one per fluid particle and image, alpha_ij their mean),
     plus the laminar term sum_j m/rho_avg 8 nu (v_ij.r_ij)/(r^2 + 0.01 h^2) dW/dr r_ij/|r_ij|."""
     allp = np.vstack([pos, images])
     allrho = np.concatenate([rho, img_rho])
@@ -52,9 +53,10 @@ def pressure_acceleration(pos, rho, p, images, img_rho, img_p, mass, kid, R,
         r = np.linalg.norm(d, axis=1)
         m = r > 0
         term = p[i] / rho[i] ** 2 + allpr[m] / allrho[m] ** 2
-        if alpha > 0:
+        a_ij = alpha if np.ndim(alpha) == 0 else 0.5 * (alpha[i] + np.asarray(alpha)[m])
+        if np.any(np.asarray(alpha) > 0):
             vr = np.einsum("ij,ij->i", vel[i] - allv[m], d[m])
-            pi = -alpha * c0 * h * vr / (r[m] ** 2 + 0.01 * h * h) / (0.5 * (rho[i] + allrho[m]))
+            pi = -a_ij * c0 * h * vr / (r[m] ** 2 + 0.01 * h * h) / (0.5 * (rho[i] + allrho[m]))
             term = term + np.where(vr < 0, pi, 0.0)
         coef = -mass * term * kernel_dw_array(kid, r[m], R) / r[m]
         if nu > 0:
@@ -63,3 +65,17 @@ def pressure_acceleration(pos, rho, p, images, img_rho, img_p, mass, kid, R,
                            / (r[m] ** 2 + 0.01 * h * h) * kernel_dw_array(kid, r[m], R) / r[m])
         acc[i] = (coef[:, None] * d[m]).sum(axis=0)
     return acc
+
+
+def velocity_divergence(pos, vel, rho, images, img_vel, mass, kid, R):
+    """div v_i = (1/rho_i) sum_j m (v_j - v_i) . grad W_ij over fluid and images."""
+    allp = np.vstack([pos, images])
+    allv = np.vstack([vel, img_vel])
+    out = np.empty(len(pos))
+    for i in range(len(pos)):
+        d = pos[i] - allp
+        r = np.linalg.norm(d, axis=1)
+        m = r > 0
+        vr = np.einsum("ij,ij->i", allv[m] - vel[i], d[m])
+        out[i] = mass * np.sum(vr * kernel_dw_array(kid, r[m], R) / r[m]) / rho[i]
+    return out

@@ -30,8 +30,8 @@ def test_density_and_pressure_passes_match_naive(kernel):
                                          sim.fluid.gradient_kernel, cfg.support)
     np.testing.assert_allclose(acc, expect, rtol=1e-9, atol=1e-9 * np.abs(expect).max())
 
-    # the same pass with Monaghan's artificial viscosity in the pair term
-    sim.update_config(artificial_viscosity=0.3)
+    # the same pass with Monaghan's artificial viscosity in the pair term, one alpha for all
+    sim.update_config(artificial_viscosity=0.3, artificial_viscosity_max=0.3)
     images, img_vel, src = naive.mirror_images(P.pos, P.vel, *sim.container, cfg.support)
     acc = np.zeros_like(P.pos)
     sim.fluid.pressure_acceleration(p_all, acc, artificial_viscosity=True)
@@ -42,13 +42,41 @@ def test_density_and_pressure_passes_match_naive(kernel):
 
     # and with the laminar viscosity as well, alone and together with the artificial one
     for alpha in (0.0, 0.3):
-        sim.update_config(artificial_viscosity=alpha, viscosity=0.05)
+        sim.update_config(artificial_viscosity=alpha, artificial_viscosity_max=0.3, viscosity=0.05)
         acc = np.zeros_like(P.pos)
         sim.fluid.pressure_acceleration(p_all, acc, artificial_viscosity=True, laminar_viscosity=True)
         expect = naive.pressure_acceleration(P.pos, P.rho, P.p, images, P.rho[src], img_p,
                                              cfg.mass, sim.fluid.gradient_kernel, cfg.support, P.vel,
                                              img_vel, cfg.h, alpha, cfg.c0, nu=0.05)
         np.testing.assert_allclose(acc, expect, rtol=1e-9, atol=1e-9 * np.abs(expect).max())
+
+
+@pytest.mark.parametrize("kernel", ["poly6_spiky", "wendland_c2"])
+def test_switched_viscosity_matches_naive(kernel):
+    # div v from the density pass, each particle's alpha from it (Morris & Monaghan's switch at
+    # its fixed point), and the pair term with alpha_ij = (alpha_i + alpha_j) / 2
+    from sph_ros.core.viscosity_switch import SWITCH_SCALE
+    rng = np.random.default_rng(11)
+    sim = random_sim(kernel, rng, artificial_viscosity=0.05, artificial_viscosity_max=1.0)
+    cfg, P, fluid = sim.config, sim.particles, sim.fluid
+    images, img_vel, src = naive.mirror_images(P.pos, P.vel, *sim.container, cfg.support)
+    div = naive.velocity_divergence(P.pos, P.vel, P.rho, images, img_vel, cfg.mass,
+                                    fluid.gradient_kernel, cfg.support)
+    np.testing.assert_allclose(fluid.divergence, div, rtol=1e-9, atol=1e-9 * np.abs(div).max())
+    x = np.maximum(-div * cfg.h / (SWITCH_SCALE * cfg.c0), 0.0)
+    alpha = 0.05 + 0.95 * x / (1.0 + x)
+    assert (alpha > 0.5).sum() > 10 and (alpha < 0.06).sum() > 10    # both regimes occur
+    np.testing.assert_allclose(fluid.alpha[:P.n], alpha, rtol=1e-9)
+    assert fluid.alpha_peak == pytest.approx(alpha.max(), rel=1e-12)
+
+    acc = np.zeros_like(P.pos)
+    p_all = fluid.with_ghosts(P.p, hydrostatic=True)
+    fluid.pressure_acceleration(p_all, acc, artificial_viscosity=True)
+    img_p = np.maximum(P.p[src] + cfg.rest_density * cfg.gravity * (P.pos[src, 1] - images[:, 1]), 0.0)
+    expect = naive.pressure_acceleration(P.pos, P.rho, P.p, images, P.rho[src], img_p, cfg.mass,
+                                         fluid.gradient_kernel, cfg.support, P.vel, img_vel,
+                                         cfg.h, np.concatenate([alpha, alpha[src]]), cfg.c0)
+    np.testing.assert_allclose(acc, expect, rtol=1e-9, atol=1e-9 * np.abs(expect).max())
 
 
 @pytest.mark.parametrize("kernel", ["poly6_spiky", "wendland_c2"])

@@ -111,12 +111,17 @@ def test_tank_starts_with_the_hydrostatic_pressure(law):
     deep = y < top - 4 * sim.dx
     expect = 1000.0 * G * (top - y[deep])
     np.testing.assert_allclose(p[deep], expect, rtol=0.03, atol=0.02 * 1000.0 * G * sim.dx)
-    # and after 0.2 s it still holds the liquid up: the floor row reads the full column
-    sim.advance(0.2)
-    y = sim.positions[:, 1]
-    floor = y < sim.dx
-    assert np.median(sim.pressures[floor]) == pytest.approx(
-        1000.0 * G * (top - np.median(y[floor])), rel=0.05)
+    # and later it still holds the liquid up: the floor row reads the full column, averaged over
+    # 0.1-0.3 s (two periods of the column's acoustic mode, 4 D / c0 = 0.09 s, which the start
+    # excites by +-10 %)
+    sim.advance(0.1)
+    ratio = []
+    for _ in range(20):
+        sim.advance(0.01)
+        y = sim.positions[:, 1]
+        floor = y < sim.dx
+        ratio.append(np.median(sim.pressures[floor]) / (1000.0 * G * (top - np.median(y[floor]))))
+    assert np.mean(ratio) == pytest.approx(1.0, abs=0.03)
 
 
 # ---- kernels -----------------------------------------------------------------------------------
@@ -159,7 +164,7 @@ def test_pressure_gradient_of_a_linear_field_on_a_lattice(kernel):
     acc = np.zeros((n, 2))
     kid = KERNEL_IDS["spiky" if kernel == "poly6_spiky" else "wendland_c2"]
     pressure_acceleration[kid, False, False](pos, np.zeros((n, 2)), rho, p, n, nl.nbr, nl.count,
-                                             cfg.mass, R, cfg.h, 0.0, 0.0, 0.0, acc)
+                                             cfg.mass, R, cfg.h, np.zeros(1), 0.0, 0.0, acc)
     centre = int(np.argmin(np.hypot(pos[:, 0], pos[:, 1])))
     r = np.hypot(*(pos - pos[centre]).T)
     ok = (r > 0) & (r < R)
@@ -193,8 +198,8 @@ def test_near_density_and_near_pressure_match_naive_twins():
     rho = np.full(n, 1000.0) * (1 + rng.uniform(-0.02, 0.02, n))
     acc = np.zeros((n, 2))
     pressure_acceleration[NEAR_KERNEL, False, False](pos, np.zeros((n, 2)), rho, p_near, n,
-                                                     nl.nbr, nl.count, mass, R, 0.06, 0.0, 0.0,
-                                                     0.0, acc)
+                                                     nl.nbr, nl.count, mass, R, 0.06,
+                                                     np.zeros(1), 0.0, 0.0, acc)
     want = naive.pressure_acceleration(pos, rho, p_near, np.zeros((0, 2)), np.zeros(0),
                                        np.zeros(0), mass, NEAR_KERNEL, R)
     np.testing.assert_allclose(acc, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())

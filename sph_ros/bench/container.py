@@ -137,7 +137,8 @@ def acceleration(solver="wcsph", dx=0.04, a=1.0, L=1.0, h=0.4) -> dict:
         sim.set_container_motion(velocity=(cfg.max_container_speed, 0.0),
                                  acceleration=a * math.sin(0.5 * math.pi * k / steps) ** 2)
         sim.advance(1.5 / steps)
-    sim.advance(0.5)
+    # then let the residual sloshing decay: a window's mean slope depends on its phase
+    sim.advance(2.0)
     T = 2.0 * first_mode_period(L, h, cfg.gravity)
     slopes, force = [], []
     for _ in range(20):

@@ -12,12 +12,13 @@ import numpy as np
 
 from .body_force import apply_body_force, pressure_to_images
 from .config import SimConfig
-from .density import density_pass, near_pressure
+from .density import density_divergence_pass, density_pass, near_pressure
 from .frame import ContainerFrame
 from .integrate import drift_and_clamp, norm2_max_sum, point_interaction, set_gravity
 from .kernels import KERNEL_PAIRS, NEAR_KERNEL, lattice_sum
 from .neighbours import NeighbourList
 from .particles import Particles
+from .viscosity_switch import compression_switch
 from .pressure_force import pressure_acceleration
 from .wall_wrench import empty_wrench, image_sources, wall_table, wall_wrench, wrench_dict
 from .walls import Container, Ghosts, copy_to_ghosts, pressure_to_ghosts
@@ -31,6 +32,8 @@ WALL_INSET = 0.25
 # speeds); faster is a blow-up that is still finite (a tank at dx = 0.0112 m whose last column
 # sat 0.0008 m from the wall reached 2 254 m/s in 0.01 s with every density below the guard).
 GUARD_SPEED_FACTOR = 20.0
+
+_NO_ALPHA = np.zeros(1)      # the alpha argument of a pair pass without artificial viscosity
 
 
 class Diverged(RuntimeError):
@@ -68,6 +71,11 @@ class Fluid:
         self.all_pos = np.empty((0, 2))
         self.all_vel = np.empty((0, 2))
         self.all_rho = np.empty(0)
+        # artificial viscosity of the fluid + images (one value when the switch is off) and its
+        # largest value, which bounds an explicit step
+        self.alpha = np.full(1, config.artificial_viscosity)
+        self.alpha_peak = config.artificial_viscosity
+        self._div = np.empty(0)
         self.interaction: Interaction | None = None
         self.wall_corrections = 0      # particles the clamp stopped at a wall, in total
         self._near: tuple | None = None
@@ -78,6 +86,7 @@ class Fluid:
         """A live config change (fields outside simulation.REBUILD_FIELDS)."""
         self.config = config
         self.walls.wall_speed = config.wall_speed
+        self._set_alpha()
 
     @property
     def min_side(self) -> float:
@@ -115,12 +124,44 @@ class Fluid:
         if self.all_rho.shape[0] != self.all_pos.shape[0]:
             self.all_rho = np.empty(self.all_pos.shape[0])
 
+    @property
+    def switched_viscosity(self) -> bool:
+        """Whether each particle's alpha follows the compression switch (viscosity_switch.py)."""
+        cfg = self.config
+        return 0.0 < cfg.artificial_viscosity < cfg.artificial_viscosity_max
+
+    @property
+    def divergence(self) -> np.ndarray:
+        """div v of every particle [1/s] from the last density pass (empty with the switch off)."""
+        return self._div if self.switched_viscosity else np.empty(0)
+
+    def _set_alpha(self) -> None:
+        """Each particle's alpha from the last density pass's div v (switch on), else one."""
+        cfg, n = self.config, self.particles.n
+        if self.switched_viscosity and self._div.shape[0] == n:
+            alpha = np.empty(n)
+            self.alpha_peak = compression_switch(self._div, cfg.h, cfg.c0,
+                                                 cfg.artificial_viscosity,
+                                                 cfg.artificial_viscosity_max, alpha)
+            self.alpha = self.with_ghosts(alpha)
+        else:
+            self.alpha = np.full(1, cfg.artificial_viscosity)
+            self.alpha_peak = cfg.artificial_viscosity
+
     def compute_density(self) -> None:
-        """rho of every particle by the SPH sum (images included); images get their source's."""
+        """rho of every particle by the SPH sum (images included); images get their source's.
+        With the viscosity switch the same pair loop measures div v, which sets each alpha."""
         P, cfg = self.particles, self.config
-        density_pass[self.density_kernel](self.all_pos, P.n, self.grid.nbr, self.grid.count,
-                                          cfg.mass, cfg.support, self.lattice, self.all_rho)
+        args = (self.grid.nbr, self.grid.count, cfg.mass, cfg.support, self.lattice)
+        if self.switched_viscosity:
+            if self._div.shape[0] != P.n:
+                self._div = np.empty(P.n)
+            density_divergence_pass[self.density_kernel, self.gradient_kernel](
+                self.all_pos, self.all_vel, P.n, *args, self.all_rho, self._div)
+        else:
+            density_pass[self.density_kernel](self.all_pos, P.n, *args, self.all_rho)
         P.rho[:] = self.all_rho[:P.n]
+        self._set_alpha()
         copy_to_ghosts(P.rho, P.n, self.ghosts.src, self.all_rho)
         self._check_density(P.rho)
 
@@ -185,11 +226,11 @@ class Fluid:
         """acc += the pressure pair force over fluid and wall images; the viscosities asked for
         (and switched on in the config) ride in the same pair loop."""
         P, cfg = self.particles, self.config
-        alpha = cfg.artificial_viscosity if artificial_viscosity else 0.0
+        with_av = artificial_viscosity and cfg.artificial_viscosity > 0.0
         nu = cfg.viscosity if laminar_viscosity else 0.0
-        pressure_acceleration[self.gradient_kernel, alpha > 0.0, nu > 0.0](
+        pressure_acceleration[self.gradient_kernel, with_av, nu > 0.0](
             self.all_pos, self.all_vel, self.all_rho, p_all, P.n, self.grid.nbr, self.grid.count,
-            cfg.mass, cfg.support, cfg.h, alpha, cfg.c0, nu, acc)
+            cfg.mass, cfg.support, cfg.h, self.alpha, cfg.c0, nu, acc)
 
     def non_pressure_acceleration(self, acc: np.ndarray, with_near_pressure: bool = True,
                                   with_laminar_viscosity: bool = False) -> None:
@@ -233,16 +274,16 @@ class Fluid:
             rows = image_sources(self.ghosts.src)
             cx, cy = self.frame.pivot
             p_all = self.with_ghosts(P.p, hydrostatic=True)
-            alpha, nu = cfg.artificial_viscosity, cfg.viscosity
+            nu = cfg.viscosity
             args = (self.grid.nbr, self.grid.count, self.ghosts.code, rows, cfg.mass,
                     cfg.support, cfg.h)
-            wall_wrench[self.gradient_kernel, alpha > 0.0, nu > 0.0](
-                self.all_pos, self.all_vel, self.all_rho, p_all, P.n, *args, alpha, cfg.c0, nu,
-                cx, cy, out)
+            wall_wrench[self.gradient_kernel, cfg.artificial_viscosity > 0.0, nu > 0.0](
+                self.all_pos, self.all_vel, self.all_rho, p_all, P.n, *args, self.alpha, cfg.c0,
+                nu, cx, cy, out)
             if self._near is not None and cfg.near_pressure > 0.0:
                 wall_wrench[NEAR_KERNEL, False, False](
                     self.all_pos, self.all_vel, self.all_rho, self.with_ghosts(self._near[1]),
-                    P.n, *args, 0.0, cfg.c0, 0.0, cx, cy, out)
+                    P.n, *args, _NO_ALPHA, cfg.c0, 0.0, cx, cy, out)
         return out
 
     def _near_pressure(self, acc: np.ndarray) -> None:
@@ -258,7 +299,7 @@ class Fluid:
         near_pressure(rho_near, rest, cfg.near_pressure * cfg.c0 ** 2, p_near)
         pressure_acceleration[NEAR_KERNEL, False, False](
             self.all_pos, self.all_vel, self.all_rho, self.with_ghosts(p_near), n, self.grid.nbr,
-            self.grid.count, cfg.mass, cfg.support, cfg.h, 0.0, cfg.c0, 0.0, acc)
+            self.grid.count, cfg.mass, cfg.support, cfg.h, _NO_ALPHA, cfg.c0, 0.0, acc)
 
     # ---- motion and guards -----------------------------------------------------------------
     def drift(self, dt: float) -> None:

@@ -4,7 +4,9 @@
           + sum_j (m / rho_avg) 8 nu (v_ij . r_ij) / (r^2 + 0.01 h^2) grad W_ij   laminar
 
 - Monaghan's (1992) artificial viscosity, for approaching pairs (v_ij . r_ij < 0):
-      Pi_ij = -alpha c0 h (v_ij . r_ij) / ((r^2 + 0.01 h^2) rho_avg);
+      Pi_ij = -alpha_ij c0 h (v_ij . r_ij) / ((r^2 + 0.01 h^2) rho_avg),
+  alpha_ij = (alpha_i + alpha_j) / 2 from each particle's alpha (viscosity_switch.py), or one
+  alpha for all (an array of length 1);
 - laminar viscosity for a physical kinematic viscosity nu, in the Monaghan (2005) form of the
   Morris et al. (1997) operator, 2(d + 2) = 8 in 2-D, with rho_avg so that it is symmetric.
 
@@ -37,7 +39,8 @@ def _pressure_acceleration(kid, with_av, with_nu):
     def pressure_acceleration(pos, vel, rho, p, n, nbr, count, mass, R, h, alpha, c0, nu, acc):
         """acc[:n] += pressure + viscous accelerations; the caller pre-fills acc."""
         eps = 0.01 * h * h
-        k_av = 2.0 * alpha * c0 * h * mass    # Pi_ij m = -k_av vr / ((r^2 + eps)(rho_i + rho_j))
+        k_av = c0 * h * mass     # m Pi_ij = -(alpha_i + alpha_j) k_av vr / ((r^2 + eps)(rho_i + rho_j))
+        last = alpha.shape[0] - 1              # 0: one alpha for every pair
         k_nu = 16.0 * nu * mass               # m / rho_avg 8 nu = k_nu / (rho_i + rho_j)
         pr = np.empty(p.shape[0])             # p/rho^2 once per particle, not once per pair
         for j in range(p.shape[0]):
@@ -45,6 +48,7 @@ def _pressure_acceleration(kid, with_av, with_nu):
         for i in prange(n):
             xi, yi = pos[i, 0], pos[i, 1]
             vxi, vyi, ri, pri = vel[i, 0], vel[i, 1], rho[i], pr[i]
+            ai = alpha[0] if last == 0 else alpha[i]
             ax = 0.0
             ay = 0.0
             for k in range(count[i]):
@@ -60,7 +64,8 @@ def _pressure_acceleration(kid, with_av, with_nu):
                     vr = (vxi - vel[j, 0]) * dx + (vyi - vel[j, 1]) * dy
                     inv = 1.0 / ((r2 + eps) * (ri + rho[j]))
                     if with_av:
-                        c += k_av * min(vr, 0.0) * inv    # approaching pairs only, no branch
+                        a = ai + alpha[min(j, last)]
+                        c += a * k_av * min(vr, 0.0) * inv      # approaching pairs only
                     if with_nu:
                         c += k_nu * vr * inv
                 c *= kernel_dw_r(kid, math.sqrt(r2), R)

@@ -45,12 +45,14 @@ def _wall_wrench(kid, with_av, with_nu):
         their torque about (cx, cy) (out[8]) from the pair forces between the fluid particles in
         `rows` and the images among their neighbours (the pair term of pressure_force.py)."""
         eps = 0.01 * h * h
-        k_av = 2.0 * alpha * c0 * h * mass
+        k_av = c0 * h * mass
+        last = alpha.shape[0] - 1          # alpha as in pressure_force.py
         k_nu = 16.0 * nu * mass
         for r in range(rows.shape[0]):
             i = rows[r]
             xi, yi = pos[i, 0], pos[i, 1]
             vxi, vyi, ri = vel[i, 0], vel[i, 1], rho[i]
+            ai = alpha[0] if last == 0 else alpha[i]
             pri = p[i] / (ri * ri)
             for k in range(count[i]):
                 j = nbr[i, k]
@@ -64,7 +66,7 @@ def _wall_wrench(kid, with_av, with_nu):
                     vr = (vxi - vel[j, 0]) * dx + (vyi - vel[j, 1]) * dy
                     inv = 1.0 / ((r2 + eps) * (ri + rho[j]))
                     if with_av:
-                        c += k_av * min(vr, 0.0) * inv
+                        c += (ai + alpha[min(j, last)]) * k_av * min(vr, 0.0) * inv
                     if with_nu:
                         c += k_nu * vr * inv
                 c *= mass * kernel_dw_r(kid, math.sqrt(r2), R)

@@ -209,9 +209,10 @@ class DFSPH(Solver):
         vmax = math.sqrt(self._vmax2)
         if vmax > 0.0:
             dt = min(dt, self.cfl * cfg.h / vmax)
-        if cfg.artificial_viscosity > 0.0:
-            # Monaghan's viscosity is nu = alpha c0 h / 8 in 2-D, integrated explicitly
-            dt = min(dt, cfg.viscous_number * 8.0 * cfg.h / (cfg.artificial_viscosity * cfg.c0))
+        if fluid.alpha_peak > 0.0:
+            # Monaghan's viscosity is nu = alpha c0 h / 8 in 2-D, integrated explicitly; the
+            # switch's largest alpha bounds the step
+            dt = min(dt, cfg.viscous_number * 8.0 * cfg.h / (fluid.alpha_peak * cfg.c0))
         if not dt > 0.0:           # |v| overflowed to inf: no step can be taken
             fluid.check_finite(math.inf, "velocities")
         return dt
