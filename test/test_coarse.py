@@ -4,66 +4,98 @@ import warnings
 import numpy as np
 import pytest
 
-from sph_ros.core.solvers.dfsph.passes import continuity_error, dfsph_factor, push
-from sph_ros.core.kernels import WENDLAND_C2
 from sph_ros.core.simulation import Simulation
-from sph_ros.core.solvers.coarse import (aggregate_map, band_cholesky, band_solve,
-                                         coarse_correct, coarse_matrix)
+from sph_ros.core.solvers.coarse import (CoarseLevel, band_cholesky, band_solve, coarse_step)
+from sph_ros.core.solvers.dfsph.cg import ConstraintSolve
+from sph_ros.core.solvers.dfsph.passes import continuity_error, push, with_images
+from sph_ros.core.walls import image_velocities
 
 
-def lattice_block(rows, cols, dx, R):
-    """A free block (no walls, so no images) and its brute-force neighbour list."""
-    x, y = np.meshgrid(np.arange(cols) * dx, np.arange(rows) * dx)
-    pos = np.column_stack([x.ravel(), y.ravel()]) + 0.01 * dx * np.random.default_rng(1).normal(
-        size=(rows * cols, 2))
-    n = pos.shape[0]
-    d = np.linalg.norm(pos[:, None] - pos[None], axis=2)
-    near = (d < R) & ~np.eye(n, dtype=bool)
-    width = int(near.sum(1).max())
-    nbr = np.zeros((n, width), dtype=np.int32)
-    count = near.sum(1).astype(np.int32)
-    for i in range(n):
-        js = np.flatnonzero(near[i])
-        nbr[i, :len(js)] = js
-    return pos, nbr, count
+def divergence_solve_of_a_tank():
+    """A small tank after one step (walls on three sides, so images), and a divergence solve
+    set up on it (its active set), for the solves' own operator."""
+    sim = Simulation.from_scene("tank", dx=0.05, solver="dfsph", depth=0.6, width=0.9,
+                                height=1.0)
+    sim.step()
+    s, f = sim.solver, sim.solver.fluid
+    cs = ConstraintSolve(f, s._tables(), kind="divergence", dt=0.004, base=f.particles.p,
+                         pressure=np.zeros(f.particles.n), wall_velocity=f.walls.velocity,
+                         tolerance=1.0, min_neighbours=s.min_neighbours)
+    cs._fresh_error()
+    cs._setup()
+    return f, cs
+
+
+def operator_columns(f, cs, Z):
+    """A Z column by column, as the solves apply A: push, images, continuity."""
+    n = cs.n
+    AZ = np.empty_like(Z)
+    dv = np.empty((n, 2))
+    q_all, v_all = np.empty(f.all_pos.shape[0]), np.empty((f.all_pos.shape[0], 2))
+    for a in range(Z.shape[1]):
+        with_images(Z[:, a].copy(), n, cs.src, q_all)
+        push(q_all, n, cs.nbr, cs.cnt, cs.grad, cs.kick_scale, dv, False)
+        image_velocities(dv, n, cs.src, cs.code, 0.0, 0.0, v_all)
+        continuity_error(v_all, n, cs.rho, cs.nbr, cs.cnt, cs.grad, -cs.cm, 0.0, False,
+                         AZ[:, a])
+    return AZ
 
 
 def test_coarse_matrix_is_the_galerkin_product_of_the_solves_operator():
-    """E = Z^T A Z, with A applied as the solves apply it (push, then continuity): one pass
-    over the pairs gives what m matrix-vector products give (no images here, so exactly)."""
-    dx, R = 0.1, 0.3
-    pos, nbr, count = lattice_block(14, 17, dx, R)
-    n = pos.shape[0]
-    grad = np.empty((n, nbr.shape[1], 2))
-    beta = np.empty(n)
-    mass, m_rho, dt = 10.0, 9.0, 0.004
-    dfsph_factor[WENDLAND_C2](pos, n, nbr, count, mass, m_rho, R, grad, beta, np.zeros(0))
-    agg = np.empty(n, dtype=np.int64)
-    m, hb = aggregate_map(pos, n, 2 * R, agg)
-    active = np.ones(n, dtype=np.int8)
-    active[::7] = 0                                  # an active set leaves some out
-    kappa = dt * dt * m_rho * mass                   # density solve: c = dt
-    E = np.empty((m, hb + 1))
-    coarse_matrix(n, nbr, count, grad, np.zeros(0, dtype=np.int64), agg, active, kappa, E)
-    Z = np.zeros((n, m))
-    Z[np.arange(n), agg] = active
-    AZ = np.empty((n, m))
-    dv = np.empty((n, 2))
+    """E = kappa W^T W, from one pass, is Z^T A Z with A as the solves apply it, the wall
+    images included; and the coarse step's velocity change is the push of its pressure."""
+    f, cs = divergence_solve_of_a_tank()
+    assert f.ghosts.src.shape[0] > 0 and 0 < cs.active.sum() < cs.n
+    level = CoarseLevel(2)
+    level.build(f.all_pos, cs.n, f.grid.radius, cs.nbr, cs.cnt, cs.grad, cs.src, cs.active,
+                cs.kappa)
+    assert level.overflow == 0 and level.dead == 0
+    m, hb1 = level.L.shape
+    Z = np.zeros((cs.n, m))
+    Z[np.arange(cs.n), level.agg] = cs.active
+    exact = Z.T @ operator_columns(f, cs, Z)
+    assert np.abs(exact - exact.T).max() < 1e-12 * np.abs(exact).max()
+    L = np.zeros((m, m))
     for a in range(m):
-        push(Z[:, a].copy(), n, nbr, count, grad, -dt * mass, dv, False)
-        continuity_error(dv, n, np.zeros(n), nbr, count, grad, -dt * m_rho, 0.0, False,
-                         AZ[:, a])
-    exact = Z.T @ AZ
-    full = np.zeros((m, m))
-    for a in range(m):
-        for k in range(hb + 1):
+        for k in range(hb1):
             if a - k >= 0:
-                full[a, a - k] = full[a - k, a] = E[a, k]
-    assert np.abs(exact - exact.T).max() < 1e-9 * np.abs(exact).max()
-    assert np.abs(full - exact).max() < 1e-9 * np.abs(exact).max()
-    # nothing outside the band
-    i, j = np.nonzero(np.abs(exact) > 1e-12 * np.abs(exact).max())
-    assert np.abs(i - j).max() <= hb
+                L[a, a - k] = level.L[a, k]
+    np.testing.assert_allclose(L @ L.T, exact, rtol=0, atol=1e-10 * np.abs(exact).max())
+    # the coarse step: p = Z E^-1 Z^T r, dp = the push of p
+    r = np.random.default_rng(4).normal(size=cs.n)
+    p, dp = np.empty(cs.n), np.empty((cs.n, 2))
+    rp = level.step(r, cs.kick_scale, p, dp)
+    y = np.linalg.solve(exact, Z.T @ r)
+    np.testing.assert_allclose(p, Z @ y, rtol=1e-9, atol=1e-12 * np.abs(y).max())
+    assert rp == pytest.approx(float(r @ p), rel=1e-9)
+    q_all = np.empty(f.all_pos.shape[0])
+    with_images(p, cs.n, cs.src, q_all)
+    pushed = np.empty((cs.n, 2))
+    push(q_all, cs.n, cs.nbr, cs.cnt, cs.grad, cs.kick_scale, pushed, False)
+    np.testing.assert_allclose(dp, pushed, rtol=0, atol=1e-10 * np.abs(pushed).max())
+
+
+def test_deflated_directions_keep_the_residual_orthogonal_to_the_coarse_space():
+    """A-DEF2: z = P^T M^-1 r + Q r has Z^T A z = Z^T r (its P^T part makes no coarse
+    residual), so once the coarse step has made Z^T r = 0, CG's residuals stay orthogonal to
+    the coarse space."""
+    f, cs = divergence_solve_of_a_tank()
+    level = CoarseLevel(2)
+    level.build(f.all_pos, cs.n, f.grid.radius, cs.nbr, cs.cnt, cs.grad, cs.src, cs.active,
+                cs.kappa)
+    m = level.L.shape[0]
+    Z = np.zeros((cs.n, m))
+    Z[np.arange(cs.n), level.agg] = cs.active
+    z = cs.z.copy()                                    # the one-level z of the solve's r
+    dz = np.empty((cs.n, 2))
+    q_all = np.empty(f.all_pos.shape[0])
+    with_images(z, cs.n, cs.src, q_all)
+    push(q_all, cs.n, cs.nbr, cs.cnt, cs.grad, cs.kick_scale, dz, False)
+    level.deflate(cs.e, cs.cm, cs.kick_scale, z, dz)
+    Az = operator_columns(f, cs, z[:, None])[:, 0]
+    Zr = Z.T @ cs.e
+    assert np.abs(Zr).max() > 1e-3 * np.abs(Z.T @ np.abs(Az)).max()     # not trivially
+    np.testing.assert_allclose(Z.T @ Az, Zr, rtol=0, atol=1e-9 * np.abs(Z.T @ np.abs(Az)).max())
 
 
 def test_band_cholesky_solves_a_banded_spd_system():
@@ -89,11 +121,13 @@ def test_an_aggregate_without_active_particles_gets_no_coarse_value():
     units)."""
     L = np.array([[4.0, 0.0], [0.0, 0.0], [9.0, 0.0]])      # aggregate 1 has no weight
     assert band_cholesky(L) == 1
-    e = np.array([1.0, 5.0, 3.0])
+    r = np.array([1.0, 5.0, 3.0])
     agg = np.array([0, 1, 2])
-    z = np.zeros(3)
-    s = coarse_correct(e, np.ones(3, dtype=np.int8), agg, L, np.empty(3), z)
-    np.testing.assert_allclose(z, [1.0 / 4.0, 0.0, 3.0 / 9.0])
+    p, dp = np.empty(3), np.empty((3, 2))
+    none = np.zeros((3, 1), dtype=np.int64)
+    s = coarse_step(r, np.ones(3, dtype=np.int8), agg, none, np.zeros((3, 1, 2)),
+                    np.zeros(3, dtype=np.int64), L, 1.0, np.empty(3), p, dp)
+    np.testing.assert_allclose(p, [1.0 / 4.0, 0.0, 3.0 / 9.0])
     assert s == pytest.approx(1.0 / 4.0 + 9.0 / 9.0)
 
 
@@ -113,9 +147,8 @@ def iterations(block, steps=25):
 
 def test_the_coarse_level_cuts_the_iterations_of_a_deep_tank():
     """50 rows: with one-level CG the tank needs several iterations per step for the smooth
-    error; with the divergence solve's coarse level about half as many or fewer, both solves
-    counted (a divergence solve that leaves less smooth error leaves the next density solve
-    less to do); the solves still converge (warnings are errors here)."""
+    error; with the coarse level (the default) about half as many or fewer, both solves
+    counted; the solves still converge (warnings are errors here)."""
     with_coarse, sim = iterations(2)
     without, _ = iterations(0)
     assert with_coarse < 0.6 * without

@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ..numba_config import JIT
 
@@ -172,46 +172,168 @@ def band_solve(L, b):
         b[i] = t / L[i, 0]
 
 
+@njit(parallel=True, **JIT)
+def coarse_push(n, nbr, count, grad, src, agg, mask, wid, wval, wcnt):
+    """W = B Z row by row: W_ia = sum_j (z_a,i + z_a,j) g_ij over fluid i (z_a: the masked
+    particles of aggregate a; an image j counts as its source), the velocity change per unit
+    stiffness on aggregate a (up to the factor -dt m of the push). Returns the entries that
+    did not fit (0 when the rows are wide enough)."""
+    cap = wid.shape[1]
+    over = 0
+    for i in prange(n):
+        m = 0
+        if mask[i]:
+            sx = 0.0
+            sy = 0.0
+            for k in range(count[i]):
+                sx += grad[i, k, 0]
+                sy += grad[i, k, 1]
+            wid[i, 0] = agg[i]
+            wval[i, 0, 0] = sx
+            wval[i, 0, 1] = sy
+            m = 1
+        for k in range(count[i]):
+            j = nbr[i, k]
+            s = j if j < n else src[j - n]
+            if not mask[s]:
+                continue
+            a = agg[s]
+            u = 0
+            while u < m and wid[i, u] != a:
+                u += 1
+            if u == m:
+                if m == cap:
+                    over += 1
+                    continue
+                wid[i, m] = a
+                wval[i, m, 0] = 0.0
+                wval[i, m, 1] = 0.0
+                m += 1
+            wval[i, u, 0] += grad[i, k, 0]
+            wval[i, u, 1] += grad[i, k, 1]
+        wcnt[i] = m
+    return over
+
+
 @njit(**JIT)
-def coarse_correct(e, active, agg, L, y, z):
-    """z_i += (Z E^-1 Z^T e)_i on the active set; y is the coarse work vector (length m).
-    Returns the coarse part of r.z, sum_a y_a (Z^T e)_a."""
+def coarse_matrix(n, wid, wval, wcnt, kappa, E):
+    """E = kappa W^T W (banded lower storage, E[a, k] = E_{a, a-k}), which is Z^T A Z: A is the
+    Gram matrix kappa B^T B over the fluid rows, the images included exactly (an image's
+    velocity change is its source's reflected, and the continuity pass is the adjoint of the
+    push). Returns the entries outside the band (0)."""
+    E[:, :] = 0.0
+    hb = E.shape[1] - 1
+    out = 0
+    for i in range(n):
+        for u in range(wcnt[i]):
+            a = wid[i, u]
+            for v in range(wcnt[i]):
+                d = a - wid[i, v]
+                if 0 <= d <= hb:
+                    E[a, d] += kappa * (wval[i, u, 0] * wval[i, v, 0]
+                                        + wval[i, u, 1] * wval[i, v, 1])
+                elif d > hb:
+                    out += 1
+    return out
+
+
+@njit(**JIT)
+def coarse_step(r, mask, agg, wid, wval, wcnt, L, scale, y, p, dp):
+    """The coarse part of the solution of A x = r: p = Z E^-1 Z^T r, and its velocity change
+    dp = scale W E^-1 Z^T r (scale = -dt m, the push's) without a pair pass. Returns r . p."""
     y[:] = 0.0
-    for i in range(e.shape[0]):
-        if active[i]:
-            y[agg[i]] += e[i]
+    for i in range(r.shape[0]):
+        if mask[i]:
+            y[agg[i]] += r[i]
     rc = y.copy()
     band_solve(L, y)
     s = 0.0
     for a in range(y.shape[0]):
-        s += y[a] * rc[a]
-    for i in range(e.shape[0]):
-        if active[i]:
-            z[i] += y[agg[i]]
+        s += rc[a] * y[a]
+    for i in range(r.shape[0]):
+        p[i] = y[agg[i]] if mask[i] else 0.0
+        dx = 0.0
+        dy = 0.0
+        for u in range(wcnt[i]):
+            c = y[wid[i, u]]
+            dx += c * wval[i, u, 0]
+            dy += c * wval[i, u, 1]
+        dp[i, 0] = scale * dx
+        dp[i, 1] = scale * dy
+    return s
+
+
+@njit(**JIT)
+def deflate(r, mask, agg, wid, wval, wcnt, L, cm, scale, y, z, dz):
+    """A-DEF2 (Tang et al. 2009) on z = M^-1 r, the one-level preconditioned residual, with dz
+    its velocity change (the push of z): z <- z + Z E^-1 (Z^T r - (AZ)^T z) = P^T M^-1 r + Q r,
+    and dz with it. (AZ)^T z = kappa W^T B z = -cm W^T dz (A = -cm C scale B, kappa = -cm
+    scale), so no pass over AZ. Returns the change of r . z."""
+    y[:] = 0.0
+    n = r.shape[0]
+    for i in range(n):
+        if mask[i]:
+            y[agg[i]] += r[i]
+        for u in range(wcnt[i]):
+            y[wid[i, u]] += cm * (wval[i, u, 0] * dz[i, 0] + wval[i, u, 1] * dz[i, 1])
+    band_solve(L, y)
+    s = 0.0
+    for i in range(n):
+        if mask[i]:
+            c = y[agg[i]]
+            z[i] += c
+            s += r[i] * c
+        dx = 0.0
+        dy = 0.0
+        for u in range(wcnt[i]):
+            c = y[wid[i, u]]
+            dx += c * wval[i, u, 0]
+            dy += c * wval[i, u, 1]
+        dz[i, 0] += scale * dx
+        dz[i, 1] += scale * dy
     return s
 
 
 class CoarseLevel:
-    """Work arrays and the factorised E of one solve: build() once per solve (from the active
-    set at its start; later restarts keep it, which only loosens the approximation), then
-    correct() after each preconditioning."""
+    """The coarse space of one solve, on one active set: build(), then step() for the coarse
+    part of the solution at a (re)start of CG, and deflate() after each one-level
+    preconditioning. A solve whose active set changes builds it again (same())."""
 
     def __init__(self, block: int):
         self.block = int(block)
         self.agg = np.zeros(0, dtype=np.int64)
+        self.mask = np.zeros(0, dtype=np.int8)
         self.L = np.zeros((0, 1))
         self.y = np.zeros(0)
-        self.dead = 0
+        self.dead = self.overflow = self.builds = 0
+        self._key = None
 
     def build(self, pos, n, cell, nbr, count, grad, src, active, kappa) -> None:
-        if self.agg.shape[0] != n:
+        if self._key != (n, self.block):
+            self._key = (n, self.block)
+            span = (math.ceil(2.0 / max(self.block, 1)) + 1) ** 2   # aggregates within R
             self.agg = np.empty(n, dtype=np.int64)
+            self.wid = np.zeros((n, span), dtype=np.int64)
+            self.wval = np.zeros((n, span, 2))
+            self.wcnt = np.zeros(n, dtype=np.int64)
         m, hb = aggregate_map(pos, n, self.block * cell, self.agg)
         if self.L.shape != (m, hb + 1):
             self.L = np.empty((m, hb + 1))
             self.y = np.empty(m)
-        coarse_matrix(n, nbr, count, grad, src, self.agg, active, kappa, self.L)
+        self.mask = active.copy()
+        self.overflow = coarse_push(n, nbr, count, grad, src, self.agg, self.mask, self.wid,
+                                    self.wval, self.wcnt)
+        self.overflow += coarse_matrix(n, self.wid, self.wval, self.wcnt, kappa, self.L)
         self.dead = band_cholesky(self.L)
+        self.builds += 1
 
-    def correct(self, e, active, z) -> float:
-        return coarse_correct(e, active, self.agg, self.L, self.y, z)
+    def same(self, active) -> bool:
+        return np.array_equal(active, self.mask)
+
+    def step(self, r, scale, p, dp) -> float:
+        return coarse_step(r, self.mask, self.agg, self.wid, self.wval, self.wcnt, self.L, scale,
+                           self.y, p, dp)
+
+    def deflate(self, r, cm, scale, z, dz) -> float:
+        return deflate(r, self.mask, self.agg, self.wid, self.wval, self.wcnt, self.L, cm, scale,
+                       self.y, z, dz)

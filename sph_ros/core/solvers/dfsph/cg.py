@@ -13,6 +13,11 @@ from .passes import (cg_setup, cg_update, clamp_held, continuity_error, directio
 
 RELEASE_FRACTION = 0.1     # pressure to release is released exactly when its effect on the
                            # density exceeds this fraction of the tolerance, else clamped
+COARSE_STEP_FRACTION = 1e-8 # a (re)start of CG takes the coarse step unless its energy gain
+                           # is under this fraction of r.z: a restart after convergence on the
+                           # active set leaves round-off there, and the step costs an iteration;
+                           # skipped where it is not negligible, A-DEF2 stagnates (it is
+                           # symmetric only on residuals orthogonal to the coarse space)
 
 
 @dataclass(frozen=True)
@@ -51,7 +56,7 @@ class ConstraintSolve:
 
     def __init__(self, fluid, tables: FactorTables, *, kind: str, dt: float, base, pressure,
                  wall_velocity, tolerance: float, min_neighbours: int, accept=None,
-                 max_error: float = 0.0, coarse=None):
+                 max_error: float = 0.0, coarse=None, coarse_always: bool = False):
         cfg, P = fluid.config, fluid.particles
         self.fluid, self.density = fluid, kind == "density"
         n = self.n = P.n
@@ -71,7 +76,7 @@ class ConstraintSolve:
         self.min_neighbours = min_neighbours
         self.active_min = 0 if self.density else min_neighbours
         self.e, self.z, self.Ap, self.q = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-        self.dv = np.empty((n, 2))
+        self.dv, self.dz = np.empty((n, 2)), np.empty((n, 2))
         self.active = np.empty(n, dtype=np.int8)
         # fluid + image copies for the pair loops (an image has its source's q and the
         # source's velocity reflected about the wall)
@@ -82,7 +87,8 @@ class ConstraintSolve:
         self.best: _Accepted | None = None
         # a coarse level (solvers/coarse.py) adds its correction to every preconditioning; it
         # is built once per solve that iterates, on the active set that solve starts from
-        self.coarse, self.coarse_built = coarse, False
+        self.coarse, self.coarse_built, self.coarse_pending = coarse, False, False
+        self.coarse_always = coarse_always
         self.kappa = self.cdt * tables.m_rho * cfg.mass     # A = kappa B^T B (coarse.py)
 
     # ---- the residual and the active set ---------------------------------------------------
@@ -111,15 +117,23 @@ class ConstraintSolve:
             rz, res, held, comp = once()
         self.held = held
         if self.coarse_built:
-            rz += self.coarse.correct(self.e, self.active, self.z)
+            self.coarse_pending = True
+            if not self.coarse.same(self.active):
+                self.coarse_built = False          # the coarse space is built on one set
         self.rz, self.res, self.comp = rz, res + held, comp
 
     def _build_coarse(self) -> None:
         f = self.fluid
         self.coarse.build(f.all_pos, self.n, f.grid.radius, self.nbr, self.cnt, self.grad,
                           self.src, self.active, self.kappa)
-        self.coarse_built = True
-        self.rz += self.coarse.correct(self.e, self.active, self.z)
+        self.coarse_built = self.coarse_pending = True
+
+    def _deflate(self) -> None:
+        """z (one-level) -> the deflated preconditioned residual, and dz, its velocity change."""
+        n = self.n
+        with_images(self.z, n, self.src, self.q_all)
+        push(self.q_all, n, self.nbr, self.cnt, self.grad, self.kick_scale, self.dz, False)
+        self.rz += self.coarse.deflate(self.e, self.cm, self.kick_scale, self.z, self.dz)
 
     def _project(self) -> None:
         """p >= 0 after CG: release what went negative (exactly, unless negligible)."""
@@ -145,12 +159,15 @@ class ConstraintSolve:
                 and (self.best is None or self.res < self.best.residual)):
             self.best = _Accepted(self.res, self.comp, self.vel.copy(), self.pressure.copy())
 
-    def _iterate(self, p) -> float | None:
-        """One CG iteration along p; the next beta, or None where p is no descent direction."""
+    def _iterate(self, p, dp=None) -> float | None:
+        """One CG iteration along p (dp: its velocity change, if known); the next beta, or None
+        where p is no descent direction."""
         n = self.n
-        with_images(p, n, self.src, self.q_all)
-        push(self.q_all, n, self.nbr, self.cnt, self.grad, self.kick_scale, self.dv, False)
-        image_velocities(self.dv, n, self.src, self.code, 0.0, 0.0, self.v_all)  # a difference
+        if dp is None:
+            with_images(p, n, self.src, self.q_all)
+            push(self.q_all, n, self.nbr, self.cnt, self.grad, self.kick_scale, self.dv, False)
+            dp = self.dv
+        image_velocities(dp, n, self.src, self.code, 0.0, 0.0, self.v_all)  # a difference
         continuity_error(self.v_all, n, self.rho, self.nbr, self.cnt, self.grad, -self.cm, 0.0,
                          False, self.Ap)
         pap = dot(p, self.Ap)
@@ -158,10 +175,8 @@ class ConstraintSolve:
             return None
         rz_old = self.rz
         self.rz, res_a, res_i, self.comp, self.neg, self.emax = cg_update(
-            self.rz / pap, p, self.dv, self.Ap, self.e, self.vel, self.rho, self.base,
+            self.rz / pap, p, dp, self.Ap, self.e, self.vel, self.rho, self.base,
             self.pressure, self.active, self.beta, self.cnt, self.active_min, self.cdt, self.z)
-        if self.coarse_built:
-            self.rz += self.coarse.correct(self.e, self.active, self.z)
         self.res = res_a + res_i + self.held
         self.iterations += 1
         if (res_a <= self.tolerance and not self._capped()) or res_i > res_a:
@@ -171,23 +186,69 @@ class ConstraintSolve:
                 self._project()
             self._setup()
             return 0.0
+        if self.coarse_built:
+            self._deflate()
         return self.rz / rz_old
 
-    def run(self) -> SolveResult:
-        self._fresh_error()
-        self._setup()
+    def _one_level(self) -> None:
         p, p_old = np.zeros(self.n), np.zeros(self.n)
         b = 0.0
-        self._keep()
         while self._go_on():
-            if self.coarse is not None and not self.coarse_built:
-                self._build_coarse()
             p, p_old = p_old, p
             direction(self.z, b, p_old, p)
             b = self._iterate(p)
             if b is None:
                 break
             self._keep()
+
+    def _deflated(self) -> None:
+        """A-DEF2: every (re)start of CG on an active set first takes the coarse part of the
+        solution, after which the residual is orthogonal to the coarse space, and the deflated
+        directions keep it so (their A p is). With coarse_always the first step is taken even
+        where the one-level test already passes: it removes the smooth error that the mean
+        tolerance lets through."""
+        n = self.n
+        p, p_old = np.zeros(n), np.zeros(n)
+        dp, dp_old = np.zeros((n, 2)), np.zeros((n, 2))
+        b = 0.0
+        first = self.coarse_always and self.rz > 0.0
+        while (self._go_on() or first) and self.iterations < self.max_iterations:
+            if not self.coarse_built:
+                self._build_coarse()
+            if self.coarse_pending:
+                self.coarse_pending = False
+                rp = self.coarse.step(self.e, self.kick_scale, p, dp)
+                if rp > 0.0 and (first or rp > COARSE_STEP_FRACTION * self.rz):
+                    first = False
+                    self.rz = rp
+                    if self._iterate(p, dp) is None:
+                        break
+                    b = 0.0
+                    self._keep()
+                    continue
+                first = False
+                self._deflate()
+                b = 0.0
+                if not self._go_on():
+                    break
+            p, p_old = p_old, p
+            dp, dp_old = dp_old, dp
+            direction(self.z, b, p_old, p)
+            np.multiply(dp_old, b, out=dp)
+            dp += self.dz
+            b = self._iterate(p, dp)
+            if b is None:
+                break
+            self._keep()
+
+    def run(self) -> SolveResult:
+        self._fresh_error()
+        self._setup()
+        self._keep()
+        if self.coarse is None:
+            self._one_level()
+        else:
+            self._deflated()
         if self.neg:
             self._project()
             self._setup()

@@ -77,7 +77,7 @@ MAX_COMPRESSION_RATIO = 50 # the density solve also iterates while one particle 
                            # lets single particles at a wall compress far more
 AIM_GROWTH = 1.1           # after a divergence solve that missed its aim the horizon is cut (to
                            # dt if BK's test rejected it), then may grow by this factor per step
-COARSE_BLOCK = 0           # aggregates of the solves' coarse level (solvers/coarse.py): squares
+COARSE_BLOCK = 2           # aggregates of the solves' coarse level (solvers/coarse.py): squares
                            # of this many neighbour-grid cells a side; 0, none, is the default:
                            # it cuts the iterations 2-7x, but at the defaults' loose tolerance
                            # it let a 16k tank blow up (divergence solve only) and a nu = 1 dam
@@ -157,6 +157,7 @@ class DFSPH(Solver):
         self._aim = 1e9              # the horizon's cap in steps (divergence_horizon)
         self.total_nonconverged = 0
         self.coarse_block = COARSE_BLOCK
+        self.coarse_always = True
         self._coarse = CoarseLevel(COARSE_BLOCK)
         self._set_constants()
 
@@ -253,7 +254,7 @@ class DFSPH(Solver):
             fluid, self._tables(), kind="divergence", dt=dt, base=P.p, pressure=pv,
             wall_velocity=fluid.walls.velocity, tolerance=aim,
             min_neighbours=self.min_neighbours, accept=per_step,
-            coarse=self._coarse_level()).run()
+            coarse=self._coarse_level(), coarse_always=self.coarse_always).run()
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
         vmax2, vsum2 = norm2_max_sum(P.vel)
         fluid.check_finite(vsum2, "velocities")
