@@ -1,41 +1,34 @@
-"""A coarse level for the pressure solves' conjugate gradients: two-level additive preconditioning
-with piecewise-constant aggregates.
+"""A coarse level for the pressure solves' conjugate gradients: deflation with piecewise-constant
+aggregates, A-DEF2 of Tang, Nabben, Vuik & Erlangga, "Comparison of two-level preconditioners
+derived from deflation, domain decomposition and multigrid methods", J. Sci. Comput. 39, 2009
+(coarse space of Nicolaides, SIAM J. Numer. Anal. 24(2), 1987).
 
 CG preconditioned with the diagonal alone (BK's DFSPH factor) removes a local error in a few
-iterations, but a smooth error the size of the liquid takes O(rows) of them: the count grows
-with the resolution. The remedy from domain decomposition is a coarse space of piecewise-constant
-vectors, one per subdomain (Nicolaides, "Deflation of conjugate gradients with applications to
-boundary value problems", SIAM J. Numer. Anal. 24(2), 1987), added to the one-level
-preconditioner (two-level additive Schwarz; Dryja & Widlund 1987; the comparison of deflation,
-additive coarse correction and balancing in Tang, Nabben, Vuik & Erlangga, "Comparison of
-two-level preconditioners derived from deflation, domain decomposition and multigrid methods",
-J. Sci. Comput. 39, 2009):
+iterations, but a smooth error the size of the liquid takes O(rows) of them. With Z_ia = 1 when
+particle i lies in aggregate a and is in the solve's active set, E = Z^T A Z, Q = Z E^-1 Z^T and
+P = I - A Q:
 
-    M^-1 r = D^-1 r + Z E^-1 Z^T r,      E = Z^T A Z,
+    x0 = Q r0 (the coarse step),    z = P^T M^-1 r + Q r  (every iteration, M = diag).
 
-Z_ia = 1 when particle i lies in aggregate a and is in the solve's active set, else 0. With
-aggregates of k x k particles the condition number is bounded by a function of k alone, not of
-the number of rows. M^-1 stays symmetric positive definite on the active set for any symmetric
-positive definite E, so E may be approximate: CG stays a valid CG, only its rate changes.
+After the coarse step the residual is orthogonal to the coarse space (Z^T r = 0), and A-DEF2's
+directions keep it so; A-DEF2 is symmetric only on such residuals, so every (re)start of CG on an
+active set takes the coarse step first. Unlike an additive coarse correction (D^-1 + Q), the
+residual the loose tolerance leaves then has no smooth part, and a smooth residual divergence
+is what becomes the next warm start's pressure error.
 
-Aggregates are square blocks of `block` x `block` cells of the neighbour grid (cell = the
-kernel support R), so a particle's neighbours lie in its own aggregate or the 8 around it.
+Both pieces need no pass over A Z. The solves' operator is a Gram matrix, A = kappa B^T B with
+(B q)_i = sum_j (q_i + q_j) g_ij over fluid i (an image j has its source's q; the continuity
+pass with image velocities reflected is exactly B^T), kappa = c dt m_rho m. With W = B Z (one
+pass over the pairs, rows of at most 4 aggregates at block 2):
+- E = kappa W^T W, the exact Galerkin matrix (test/test_coarse.py), banded when the aggregates
+  are numbered along the shorter side (half-band 2 x that side + 2), factorised by a banded
+  Cholesky;
+- the coarse step's velocity change is -dt m W E^-1 Z^T r (no push pass);
+- (AZ)^T z = kappa W^T B z, and B z is the push the next direction needs anyway.
 
-E is assembled without a matrix-vector product per aggregate. The solves' operator is a Gram
-matrix: A = kappa B^T B with (B q)_i = sum_j (q_i + q_j) g_ij (the pressure pass, dfsph_passes.push)
-and kappa = c dt m_rho m (the continuity sum is c m_rho B^T of a velocity, the push -dt m B).
-So E_ab = kappa sum_i w_ia . w_ib with w_ia = (B z_a)_i, a 2-vector nonzero only for the
-aggregates of i and of its neighbours: one pass over the neighbour list. The images' own
-velocity changes (the reflected push of their sources) are left out of E: an approximation near
-the walls, which only costs convergence rate.
-
-E is banded when the aggregates are numbered along the shorter side of their grid (half-band
-2 x that side + 2: two aggregates that both touch particle i are at most two apart in each
-direction), and it is factorised by a banded Cholesky (m x band^2 operations).
-
-Interface (numba functions, arrays in, no state): aggregate_map -> agg, shape; coarse_matrix ->
-E (banded, lower); band_cholesky(E) in place; coarse_correct(e, active, agg, L, ...) adds
-Z E^-1 Z^T e to z and returns its contribution to r.z.
+Aggregates are squares of `block` x `block` cells of the neighbour grid (cell = the kernel
+support R), so a particle's neighbours lie in its own aggregate or the 8 around it. The coarse
+space belongs to one active set: a restart whose active set differs builds it again.
 """
 from __future__ import annotations
 

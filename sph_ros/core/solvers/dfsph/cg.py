@@ -1,5 +1,5 @@
 """One constraint solve of DFSPH: Jacobi-preconditioned conjugate gradients with an active set
-(p >= 0), matrix-free on the particle velocities. The formulas are in passes.py."""
+(p >= 0), matrix-free on the particle velocities, optionally deflated (A-DEF2, coarse.py). The formulas are in passes.py."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -85,8 +85,8 @@ class ConstraintSolve:
         self.emax = self.held = self.rz = self.res = self.comp = 0.0
         self.iterations = self.neg = 0
         self.best: _Accepted | None = None
-        # a coarse level (solvers/coarse.py) adds its correction to every preconditioning; it
-        # is built once per solve that iterates, on the active set that solve starts from
+        # a coarse level (solvers/coarse.py) deflates every preconditioning; it is built when
+        # the solve first iterates, and again when a restart changes the active set
         self.coarse, self.coarse_built, self.coarse_pending = coarse, False, False
         self.coarse_always = coarse_always
         self.kappa = self.cdt * tables.m_rho * cfg.mass     # A = kappa B^T B (coarse.py)

@@ -77,11 +77,12 @@ MAX_COMPRESSION_RATIO = 50 # the density solve also iterates while one particle 
                            # lets single particles at a wall compress far more
 AIM_GROWTH = 1.1           # after a divergence solve that missed its aim the horizon is cut (to
                            # dt if BK's test rejected it), then may grow by this factor per step
-COARSE_BLOCK = 2           # aggregates of the solves' coarse level (solvers/coarse.py): squares
-                           # of this many neighbour-grid cells a side; 0, none, is the default:
-                           # it cuts the iterations 2-7x, but at the defaults' loose tolerance
-                           # it let a 16k tank blow up (divergence solve only) and a nu = 1 dam
-                           # break gain 3.1 % energy (both solves; docs/dfsph_speed.md)
+COARSE_BLOCK = 0           # aggregates of the solves' coarse level (solvers/coarse.py, A-DEF2
+                           # deflation): squares of this many neighbour-grid cells a side; 0,
+                           # none, is the default: at 5 000-16 000 particles it cuts the
+                           # iterations 1.2-6x, but a dx 0.02 m dam break then has one
+                           # non-converged solve and a 1 250-particle tank costs 2.8x the time
+                           # per step (docs/dfsph_speed.md)
 COARSE_MIN_PARTICLES = 600 # below this the coarse level is skipped: in a 2 m x 0.5 m tank at
                            # dx = 0.05 m (400 particles, 10 rows) it saved 10 % of the
                            # iterations (887 against 980 in 1.2 s), less than its builds cost
@@ -157,6 +158,8 @@ class DFSPH(Solver):
         self._aim = 1e9              # the horizon's cap in steps (divergence_horizon)
         self.total_nonconverged = 0
         self.coarse_block = COARSE_BLOCK
+        # with the coarse level, the divergence solve always takes its coarse step: the
+        # smooth divergence that the mean tolerance lets through sets the next warm start
         self.coarse_always = True
         self._coarse = CoarseLevel(COARSE_BLOCK)
         self._set_constants()
