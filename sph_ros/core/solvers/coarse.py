@@ -1,48 +1,41 @@
-"""A coarse level for the pressure solves' conjugate gradients: two-level additive preconditioning
-with piecewise-constant aggregates.
+"""A coarse level for the pressure solves' conjugate gradients: deflation with piecewise-constant
+aggregates, A-DEF2 of Tang, Nabben, Vuik & Erlangga, "Comparison of two-level preconditioners
+derived from deflation, domain decomposition and multigrid methods", J. Sci. Comput. 39, 2009
+(coarse space of Nicolaides, SIAM J. Numer. Anal. 24(2), 1987).
 
 CG preconditioned with the diagonal alone (BK's DFSPH factor) removes a local error in a few
-iterations, but a smooth error the size of the liquid takes O(rows) of them: the count grows
-with the resolution. The remedy from domain decomposition is a coarse space of piecewise-constant
-vectors, one per subdomain (Nicolaides, "Deflation of conjugate gradients with applications to
-boundary value problems", SIAM J. Numer. Anal. 24(2), 1987), added to the one-level
-preconditioner (two-level additive Schwarz; Dryja & Widlund 1987; the comparison of deflation,
-additive coarse correction and balancing in Tang, Nabben, Vuik & Erlangga, "Comparison of
-two-level preconditioners derived from deflation, domain decomposition and multigrid methods",
-J. Sci. Comput. 39, 2009):
+iterations, but a smooth error the size of the liquid takes O(rows) of them. With Z_ia = 1 when
+particle i lies in aggregate a and is in the solve's active set, E = Z^T A Z, Q = Z E^-1 Z^T and
+P = I - A Q:
 
-    M^-1 r = D^-1 r + Z E^-1 Z^T r,      E = Z^T A Z,
+    x0 = Q r0 (the coarse step),    z = P^T M^-1 r + Q r  (every iteration, M = diag).
 
-Z_ia = 1 when particle i lies in aggregate a and is in the solve's active set, else 0. With
-aggregates of k x k particles the condition number is bounded by a function of k alone, not of
-the number of rows. M^-1 stays symmetric positive definite on the active set for any symmetric
-positive definite E, so E may be approximate: CG stays a valid CG, only its rate changes.
+After the coarse step the residual is orthogonal to the coarse space (Z^T r = 0), and A-DEF2's
+directions keep it so; A-DEF2 is symmetric only on such residuals, so every (re)start of CG on an
+active set takes the coarse step first. Unlike an additive coarse correction (D^-1 + Q), the
+residual the loose tolerance leaves then has no smooth part, and a smooth residual divergence
+is what becomes the next warm start's pressure error.
 
-Aggregates are square blocks of `block` x `block` cells of the neighbour grid (cell = the
-kernel support R), so a particle's neighbours lie in its own aggregate or the 8 around it.
+Both pieces need no pass over A Z. The solves' operator is a Gram matrix, A = kappa B^T B with
+(B q)_i = sum_j (q_i + q_j) g_ij over fluid i (an image j has its source's q; the continuity
+pass with image velocities reflected is exactly B^T), kappa = c dt m_rho m. With W = B Z (one
+pass over the pairs, rows of at most 4 aggregates at block 2):
+- E = kappa W^T W, the exact Galerkin matrix (test/test_coarse.py), banded when the aggregates
+  are numbered along the shorter side (half-band 2 x that side + 2), factorised by a banded
+  Cholesky;
+- the coarse step's velocity change is -dt m W E^-1 Z^T r (no push pass);
+- (AZ)^T z = kappa W^T B z, and B z is the push the next direction needs anyway.
 
-E is assembled without a matrix-vector product per aggregate. The solves' operator is a Gram
-matrix: A = kappa B^T B with (B q)_i = sum_j (q_i + q_j) g_ij (the pressure pass, dfsph_passes.push)
-and kappa = c dt m_rho m (the continuity sum is c m_rho B^T of a velocity, the push -dt m B).
-So E_ab = kappa sum_i w_ia . w_ib with w_ia = (B z_a)_i, a 2-vector nonzero only for the
-aggregates of i and of its neighbours: one pass over the neighbour list. The images' own
-velocity changes (the reflected push of their sources) are left out of E: an approximation near
-the walls, which only costs convergence rate.
-
-E is banded when the aggregates are numbered along the shorter side of their grid (half-band
-2 x that side + 2: two aggregates that both touch particle i are at most two apart in each
-direction), and it is factorised by a banded Cholesky (m x band^2 operations).
-
-Interface (numba functions, arrays in, no state): aggregate_map -> agg, shape; coarse_matrix ->
-E (banded, lower); band_cholesky(E) in place; coarse_correct(e, active, agg, L, ...) adds
-Z E^-1 Z^T e to z and returns its contribution to r.z.
+Aggregates are squares of `block` x `block` cells of the neighbour grid (cell = the kernel
+support R), so a particle's neighbours lie in its own aggregate or the 8 around it. The coarse
+space belongs to one active set: a restart whose active set differs builds it again.
 """
 from __future__ import annotations
 
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ..numba_config import JIT
 
@@ -172,46 +165,168 @@ def band_solve(L, b):
         b[i] = t / L[i, 0]
 
 
+@njit(parallel=True, **JIT)
+def coarse_push(n, nbr, count, grad, src, agg, mask, wid, wval, wcnt):
+    """W = B Z row by row: W_ia = sum_j (z_a,i + z_a,j) g_ij over fluid i (z_a: the masked
+    particles of aggregate a; an image j counts as its source), the velocity change per unit
+    stiffness on aggregate a (up to the factor -dt m of the push). Returns the entries that
+    did not fit (0 when the rows are wide enough)."""
+    cap = wid.shape[1]
+    over = 0
+    for i in prange(n):
+        m = 0
+        if mask[i]:
+            sx = 0.0
+            sy = 0.0
+            for k in range(count[i]):
+                sx += grad[i, k, 0]
+                sy += grad[i, k, 1]
+            wid[i, 0] = agg[i]
+            wval[i, 0, 0] = sx
+            wval[i, 0, 1] = sy
+            m = 1
+        for k in range(count[i]):
+            j = nbr[i, k]
+            s = j if j < n else src[j - n]
+            if not mask[s]:
+                continue
+            a = agg[s]
+            u = 0
+            while u < m and wid[i, u] != a:
+                u += 1
+            if u == m:
+                if m == cap:
+                    over += 1
+                    continue
+                wid[i, m] = a
+                wval[i, m, 0] = 0.0
+                wval[i, m, 1] = 0.0
+                m += 1
+            wval[i, u, 0] += grad[i, k, 0]
+            wval[i, u, 1] += grad[i, k, 1]
+        wcnt[i] = m
+    return over
+
+
 @njit(**JIT)
-def coarse_correct(e, active, agg, L, y, z):
-    """z_i += (Z E^-1 Z^T e)_i on the active set; y is the coarse work vector (length m).
-    Returns the coarse part of r.z, sum_a y_a (Z^T e)_a."""
+def coarse_matrix(n, wid, wval, wcnt, kappa, E):
+    """E = kappa W^T W (banded lower storage, E[a, k] = E_{a, a-k}), which is Z^T A Z: A is the
+    Gram matrix kappa B^T B over the fluid rows, the images included exactly (an image's
+    velocity change is its source's reflected, and the continuity pass is the adjoint of the
+    push). Returns the entries outside the band (0)."""
+    E[:, :] = 0.0
+    hb = E.shape[1] - 1
+    out = 0
+    for i in range(n):
+        for u in range(wcnt[i]):
+            a = wid[i, u]
+            for v in range(wcnt[i]):
+                d = a - wid[i, v]
+                if 0 <= d <= hb:
+                    E[a, d] += kappa * (wval[i, u, 0] * wval[i, v, 0]
+                                        + wval[i, u, 1] * wval[i, v, 1])
+                elif d > hb:
+                    out += 1
+    return out
+
+
+@njit(**JIT)
+def coarse_step(r, mask, agg, wid, wval, wcnt, L, scale, y, p, dp):
+    """The coarse part of the solution of A x = r: p = Z E^-1 Z^T r, and its velocity change
+    dp = scale W E^-1 Z^T r (scale = -dt m, the push's) without a pair pass. Returns r . p."""
     y[:] = 0.0
-    for i in range(e.shape[0]):
-        if active[i]:
-            y[agg[i]] += e[i]
+    for i in range(r.shape[0]):
+        if mask[i]:
+            y[agg[i]] += r[i]
     rc = y.copy()
     band_solve(L, y)
     s = 0.0
     for a in range(y.shape[0]):
-        s += y[a] * rc[a]
-    for i in range(e.shape[0]):
-        if active[i]:
-            z[i] += y[agg[i]]
+        s += rc[a] * y[a]
+    for i in range(r.shape[0]):
+        p[i] = y[agg[i]] if mask[i] else 0.0
+        dx = 0.0
+        dy = 0.0
+        for u in range(wcnt[i]):
+            c = y[wid[i, u]]
+            dx += c * wval[i, u, 0]
+            dy += c * wval[i, u, 1]
+        dp[i, 0] = scale * dx
+        dp[i, 1] = scale * dy
+    return s
+
+
+@njit(**JIT)
+def deflate(r, mask, agg, wid, wval, wcnt, L, cm, scale, y, z, dz):
+    """A-DEF2 (Tang et al. 2009) on z = M^-1 r, the one-level preconditioned residual, with dz
+    its velocity change (the push of z): z <- z + Z E^-1 (Z^T r - (AZ)^T z) = P^T M^-1 r + Q r,
+    and dz with it. (AZ)^T z = kappa W^T B z = -cm W^T dz (A = -cm C scale B, kappa = -cm
+    scale), so no pass over AZ. Returns the change of r . z."""
+    y[:] = 0.0
+    n = r.shape[0]
+    for i in range(n):
+        if mask[i]:
+            y[agg[i]] += r[i]
+        for u in range(wcnt[i]):
+            y[wid[i, u]] += cm * (wval[i, u, 0] * dz[i, 0] + wval[i, u, 1] * dz[i, 1])
+    band_solve(L, y)
+    s = 0.0
+    for i in range(n):
+        if mask[i]:
+            c = y[agg[i]]
+            z[i] += c
+            s += r[i] * c
+        dx = 0.0
+        dy = 0.0
+        for u in range(wcnt[i]):
+            c = y[wid[i, u]]
+            dx += c * wval[i, u, 0]
+            dy += c * wval[i, u, 1]
+        dz[i, 0] += scale * dx
+        dz[i, 1] += scale * dy
     return s
 
 
 class CoarseLevel:
-    """Work arrays and the factorised E of one solve: build() once per solve (from the active
-    set at its start; later restarts keep it, which only loosens the approximation), then
-    correct() after each preconditioning."""
+    """The coarse space of one solve, on one active set: build(), then step() for the coarse
+    part of the solution at a (re)start of CG, and deflate() after each one-level
+    preconditioning. A solve whose active set changes builds it again (same())."""
 
     def __init__(self, block: int):
         self.block = int(block)
         self.agg = np.zeros(0, dtype=np.int64)
+        self.mask = np.zeros(0, dtype=np.int8)
         self.L = np.zeros((0, 1))
         self.y = np.zeros(0)
-        self.dead = 0
+        self.dead = self.overflow = self.builds = 0
+        self._key = None
 
     def build(self, pos, n, cell, nbr, count, grad, src, active, kappa) -> None:
-        if self.agg.shape[0] != n:
+        if self._key != (n, self.block):
+            self._key = (n, self.block)
+            span = (math.ceil(2.0 / max(self.block, 1)) + 1) ** 2   # aggregates within R
             self.agg = np.empty(n, dtype=np.int64)
+            self.wid = np.zeros((n, span), dtype=np.int64)
+            self.wval = np.zeros((n, span, 2))
+            self.wcnt = np.zeros(n, dtype=np.int64)
         m, hb = aggregate_map(pos, n, self.block * cell, self.agg)
         if self.L.shape != (m, hb + 1):
             self.L = np.empty((m, hb + 1))
             self.y = np.empty(m)
-        coarse_matrix(n, nbr, count, grad, src, self.agg, active, kappa, self.L)
+        self.mask = active.copy()
+        self.overflow = coarse_push(n, nbr, count, grad, src, self.agg, self.mask, self.wid,
+                                    self.wval, self.wcnt)
+        self.overflow += coarse_matrix(n, self.wid, self.wval, self.wcnt, kappa, self.L)
         self.dead = band_cholesky(self.L)
+        self.builds += 1
 
-    def correct(self, e, active, z) -> float:
-        return coarse_correct(e, active, self.agg, self.L, self.y, z)
+    def same(self, active) -> bool:
+        return np.array_equal(active, self.mask)
+
+    def step(self, r, scale, p, dp) -> float:
+        return coarse_step(r, self.mask, self.agg, self.wid, self.wval, self.wcnt, self.L, scale,
+                           self.y, p, dp)
+
+    def deflate(self, r, cm, scale, z, dz) -> float:
+        return deflate(r, self.mask, self.agg, self.wid, self.wval, self.wcnt, self.L, cm, scale,
+                       self.y, z, dz)
