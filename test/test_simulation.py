@@ -145,11 +145,11 @@ def test_point_interaction_attracts_and_repels():
         sim.set_interaction(1.0, 1.0, 0.1, math.nan)
 
 
-def test_small_scenes_step_on_one_thread_and_leave_the_thread_count_alone():
-    # Below SERIAL_BELOW a step runs on one thread (unless OpenMP workers spin), so a small
-    # scene gives the same result every run; the caller's setting is restored.
+def test_the_thread_rule_and_the_callers_thread_count():
+    # On TBB (and with spinning OpenMP workers) every scene steps on all threads; with passive
+    # OpenMP workers a scene below SERIAL_BELOW on one. The caller's setting is restored.
     import numba
-    from sph_ros.core.numba_config import SPINNING, pass_threads
+    from sph_ros.core.numba_config import SPINNING, pass_threads, threading_layer
     before = numba.get_num_threads()
     seen = []
     sim = Simulation.from_scene("dam_break", dx=0.1)
@@ -157,9 +157,29 @@ def test_small_scenes_step_on_one_thread_and_leave_the_thread_count_alone():
     sim.solver.step = lambda dt: (seen.append(numba.get_num_threads()), original(dt))
     sim.advance(0.01)
     assert numba.get_num_threads() == before
-    expect = numba.config.NUMBA_NUM_THREADS if SPINNING else 1
+    every = SPINNING or threading_layer() == "tbb"
+    expect = numba.config.NUMBA_NUM_THREADS if every else 1
     assert set(seen) == {expect} == {pass_threads(sim.n)}
     assert pass_threads(10 ** 6) == numba.config.NUMBA_NUM_THREADS
+
+
+@pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
+def test_a_run_is_the_same_on_one_thread_and_on_all(solver, monkeypatch):
+    # The passes write per particle and the solves sum in fixed chunks, so the thread count
+    # (and how a layer splits the loops) changes no bit of a run, DFSPH's iterative solves
+    # included; the dam break's 1 000 particles span several chunks.
+    import numba
+    import sph_ros.core.simulation as simulation
+    runs = []
+    for threads in (1, numba.config.NUMBA_NUM_THREADS, 1):
+        monkeypatch.setattr(simulation, "pass_threads", lambda n, t=threads: t)
+        sim = Simulation.from_scene("dam_break", dx=0.045, solver=solver)
+        sim.advance(0.3)
+        runs.append((sim.steps, sim.positions.copy(), sim.pressures.copy()))
+    for steps, pos, p in runs[1:]:
+        assert steps == runs[0][0]
+        np.testing.assert_array_equal(pos, runs[0][1])
+        np.testing.assert_array_equal(p, runs[0][2])
 
 
 @pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
@@ -190,8 +210,8 @@ def test_allowed_size_answers_without_moving_the_walls():
 
 
 def test_a_small_dfsph_scene_is_the_same_in_every_run():
-    # DFSPH's iterative solves amplify round-off: a parallel sum in another order gives another
-    # trajectory. A small scene steps on one thread, so two runs agree exactly.
+    # DFSPH's iterative solves amplify round-off: a parallel sum in another order would give
+    # another trajectory. The solves' sums go in fixed chunks, so two runs agree exactly.
     runs = []
     for _ in range(2):
         sim = Simulation.from_scene("tank", dx=0.0661, solver="dfsph", divergence_horizon=True)

@@ -39,7 +39,8 @@ INSTALL = ("pysplishsplash is not importable by {python}. Install it into a virt
            "  sph_bench peers --peer-python ~/peers-venv/bin/python   (or SPH_PEER_PYTHON=...)")
 
 COLUMNS = [("code", "code", ""), ("dx [m]", "dx", "g"), ("particle radius [m]", "radius", "g"),
-           ("particles", "particles", "d"), ("steps", "steps", "d"),
+           ("particles", "particles", "d"), ("viscosity [m^2/s]", "viscosity", "g"),
+           ("steps", "steps", "d"),
            ("iterations / step", "iterations", ".2f"),
            ("wall s per simulated s", "wall_s_per_sim_s", ".2f"),
            ("sph_ros / SPlisHSPlasH", "ratio", ".2f"), ("note", "note", "")]
@@ -96,6 +97,7 @@ def run_sph_ros(dx: float, t_end: float, coarse_block: int | None = None) -> dic
     failed = [w for w in caught if issubclass(w.category, DFSPHConvergenceWarning)]
     code = "sph_ros dfsph" + ("" if coarse_block is None else f", coarse level {coarse_block}")
     return {"code": code, "dx": dx, "radius": 0.5 * dx, "particles": sim.n,
+            "viscosity": sim.config.viscosity,
             "steps": steps, "sim_s": sim.time, "wall_s": wall, "iterations": its / max(steps, 1),
             "wall_s_per_sim_s": wall / sim.time,
             "note": f"{len(failed)} DFSPHConvergenceWarning" if failed else ""}

@@ -35,8 +35,11 @@ def scene(radius: float, t_end: float, box: str) -> dict:
                               "stopAt": t_end, "pause": False, "enablePartioExport": False,
                               "enableVTKExport": False, "maxIterations": 100, "maxError": 0.1,
                               "DFSPH": dfsph},
+            # SPlisHSPlasH 2.19 reads the viscosity from its model's own block; a top-level
+            # "viscosity" key is ignored and leaves its default 0.01 m^2/s
             "Materials": [{"id": "Fluid", "density0": 1000, "viscosityMethod": 1,
-                           "viscosity": 0.0}],
+                           "Standard viscosity": {"viscosity": 0.0,
+                                                  "viscosityBoundary": 0.0}}],
             "RigidBodies": [walls], "FluidBlocks": [column]}
 
 
@@ -57,7 +60,10 @@ def main() -> int:
     def after_step():
         marks.append((time.perf_counter(), sph.TimeManager.getCurrent().getTime()))
         if len(marks) == 1:
-            after_step.n = sph.Simulation.getCurrent().getFluidModel(0).numActiveParticles()
+            model = sph.Simulation.getCurrent().getFluidModel(0)
+            after_step.n = model.numActiveParticles()
+            after_step.nu = model.getViscosityBase().getValueFloat(
+                sph.Viscosity_Standard.VISCOSITY_COEFFICIENT)
 
     sim.setTimeStepCB(after_step)
     # its C++ side prints a timing summary on descriptor 1: keep stdout for the JSON line
@@ -72,6 +78,7 @@ def main() -> int:
     (w0, t0), (w1, t1) = marks[0], marks[-1]
     print(json.dumps({"code": "SPlisHSPlasH", "version": getattr(sph, "__version__", "2.19"),
                       "radius": radius, "particles": int(after_step.n), "steps": len(marks),
+                      "viscosity": after_step.nu,
                       "sim_s": t1 - t0, "wall_s": w1 - w0,
                       "wall_s_per_sim_s": (w1 - w0) / (t1 - t0)}), flush=True)
     return 0            # (its exit handlers may crash after a headless run: the line is out)

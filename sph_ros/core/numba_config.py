@@ -25,7 +25,8 @@ if "NUMBA_THREADING_LAYER" not in os.environ:
     numba.config.THREADING_LAYER_PRIORITY = ["tbb", "omp", "workqueue"]
 
 # The particle count from which two threads beat one with passive OpenMP workers (sph_bench
-# throughput measures the break-even; docs/ has the figures); smaller scenes step on one thread.
+# throughput measures the break-even; docs/ has the figures); smaller scenes step on one thread
+# there. TBB's sleeping workers start a region in microseconds, so on TBB every size uses all.
 SERIAL_BELOW = 8000
 
 
@@ -39,12 +40,12 @@ def threading_layer() -> str:
 
 
 def pass_threads(n: int) -> int:
-    """Threads for the passes of an n-particle step. The rule: one thread below SERIAL_BELOW
-    unless OpenMP workers spin, all of them from there on. Below it a second thread gains
-    little on any layer (docs/dfsph_speed.md), and one thread keeps a small scene reproducible:
-    TBB's work stealing splits the loops differently from run to run, so its partial sums round
-    differently and an iterative solve takes another path."""
-    if SPINNING or n >= SERIAL_BELOW:
+    """Threads for the passes of an n-particle step: all of them on TBB or with spinning
+    OpenMP workers; with passive OpenMP workers, one below SERIAL_BELOW (waking a sleeping
+    worker costs more than a small scene's loop). Every layer gives the same result on any
+    number of threads: the passes write per particle, and the solves' sums go in fixed
+    chunks (solvers/dfsph/passes.py)."""
+    if SPINNING or n >= SERIAL_BELOW or threading_layer() == "tbb":
         return numba.config.NUMBA_NUM_THREADS
     return 1
 

@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from ...kernels import kernel_dw_r, kernel_w, specialise
@@ -158,6 +159,28 @@ def direction(z, b, p_old, p):
         p[i] = z[i] + b * p_old[i]
 
 
+# The solves' sums over particles are taken in fixed chunks of CHUNK particles, summed in chunk
+# order: the same rounding on any number of threads and however a threading layer splits the
+# loop, so a DFSPH run is reproducible on several threads (an iterative solve amplifies a
+# difference in the last bit of a sum into another path).
+CHUNK = 256
+
+
+@njit(**JIT)
+def _chunks(n):
+    return max((n + CHUNK - 1) // CHUNK, 1)
+
+
+@njit(**JIT)
+def _column_sums(part):
+    """Column sums of the per-chunk partial sums, in chunk order."""
+    t = np.zeros(part.shape[1])
+    for c in range(part.shape[0]):
+        for k in range(part.shape[1]):
+            t[k] += part[c, k]
+    return t
+
+
 @njit(parallel=True, **JIT)
 def cg_setup(e, beta, rho, P_base, P, count, min_neighbours, cdt, active, q_release, z):
     """The active set, the preconditioned residual z = beta e / (c dt) on it, and
@@ -168,32 +191,40 @@ def cg_setup(e, beta, rho, P_base, P, count, min_neighbours, cdt, active, q_rele
     its pressure makes, in the diagonal approximation).
     Returns (r.z, active residual, held residual, compression): the residual of an inactive
     particle that holds pressure is u_i, the push it should not get."""
-    rz = 0.0
-    res = 0.0
-    held_res = 0.0
-    comp = 0.0
     base = P_base.shape[0] > 0
-    for i in prange(count.shape[0]):
-        held = (P_base[i] if base else 0.0) + P[i]
-        ei = e[i]
-        z[i] = 0.0
-        q_release[i] = 0.0
-        active[i] = 0
-        if count[i] < min_neighbours or beta[i] <= 0.0:
-            continue
-        r2 = rho[i] * rho[i]
-        u = held * cdt / (beta[i] * r2) if held > 0.0 else 0.0
-        if ei > 0.0 or ei + u > 0.0:
-            active[i] = 1
-            zi = beta[i] * ei / cdt
-            z[i] = zi
-            rz += zi * ei
-            res += abs(ei)
-        elif held > 0.0:
-            q_release[i] = -held / r2
-            held_res += u
-        comp += max(ei, 0.0)
-    return rz, res, held_res, comp
+    n = count.shape[0]
+    part = np.zeros((_chunks(n), 4))
+    for c in prange(part.shape[0]):
+        rz = 0.0
+        res = 0.0
+        held_res = 0.0
+        comp = 0.0
+        for i in range(c * CHUNK, min(n, (c + 1) * CHUNK)):
+            held = (P_base[i] if base else 0.0) + P[i]
+            ei = e[i]
+            z[i] = 0.0
+            q_release[i] = 0.0
+            active[i] = 0
+            if count[i] < min_neighbours or beta[i] <= 0.0:
+                continue
+            r2 = rho[i] * rho[i]
+            u = held * cdt / (beta[i] * r2) if held > 0.0 else 0.0
+            if ei > 0.0 or ei + u > 0.0:
+                active[i] = 1
+                zi = beta[i] * ei / cdt
+                z[i] = zi
+                rz += zi * ei
+                res += abs(ei)
+            elif held > 0.0:
+                q_release[i] = -held / r2
+                held_res += u
+            comp += max(ei, 0.0)
+        part[c, 0] = rz
+        part[c, 1] = res
+        part[c, 2] = held_res
+        part[c, 3] = comp
+    t = _column_sums(part)
+    return t[0], t[1], t[2], t[3]
 
 
 @njit(parallel=True, **JIT)
@@ -204,30 +235,43 @@ def cg_update(alpha, p, dv, Ap, e, vel, rho, P_base, P, active, beta, count, min
     compression, compression, number of active particles whose held pressure went negative,
     largest e)."""
     base = P_base.shape[0] > 0
-    rz = 0.0
-    res_a = 0.0
-    res_i = 0.0
-    comp = 0.0
-    neg = 0
+    n = count.shape[0]
+    part = np.zeros((_chunks(n), 6))
+    for c in prange(part.shape[0]):
+        rz = 0.0
+        res_a = 0.0
+        res_i = 0.0
+        comp = 0.0
+        neg = 0
+        emax = -math.inf
+        for i in range(c * CHUNK, min(n, (c + 1) * CHUNK)):
+            vel[i, 0] += alpha * dv[i, 0]
+            vel[i, 1] += alpha * dv[i, 1]
+            ei = e[i] - alpha * Ap[i]
+            e[i] = ei
+            if active[i]:
+                P[i] += rho[i] * rho[i] * alpha * p[i]
+                zi = beta[i] * ei / cdt
+                z[i] = zi
+                rz += zi * ei
+                res_a += abs(ei)
+                if (P_base[i] if base else 0.0) + P[i] < 0.0:
+                    neg += 1
+            elif count[i] >= min_neighbours:
+                res_i += max(ei, 0.0)
+            comp += max(ei, 0.0)
+            emax = max(emax, ei)
+        part[c, 0] = rz
+        part[c, 1] = res_a
+        part[c, 2] = res_i
+        part[c, 3] = comp
+        part[c, 4] = neg
+        part[c, 5] = emax
+    t = _column_sums(part)
     emax = -math.inf
-    for i in prange(count.shape[0]):
-        vel[i, 0] += alpha * dv[i, 0]
-        vel[i, 1] += alpha * dv[i, 1]
-        ei = e[i] - alpha * Ap[i]
-        e[i] = ei
-        if active[i]:
-            P[i] += rho[i] * rho[i] * alpha * p[i]
-            zi = beta[i] * ei / cdt
-            z[i] = zi
-            rz += zi * ei
-            res_a += abs(ei)
-            if (P_base[i] if base else 0.0) + P[i] < 0.0:
-                neg += 1
-        elif count[i] >= min_neighbours:
-            res_i += max(ei, 0.0)
-        comp += max(ei, 0.0)
-        emax = max(emax, ei)
-    return rz, res_a, res_i, comp, neg, emax
+    for c in range(part.shape[0]):
+        emax = max(emax, part[c, 5])
+    return t[0], t[1], t[2], t[3], int(t[4]), emax
 
 
 @njit(parallel=True, **JIT)
@@ -236,15 +280,19 @@ def release_negative(rho, beta, P_base, P, active, cdt, q):
     (applying it brings the pressure back to zero), else 0. Returns the sum of the changes of
     e that this makes, |held_i| c dt / (beta_i rho_i^2) (the tension left if not applied)."""
     base = P_base.shape[0] > 0
-    u = 0.0
-    for i in prange(active.shape[0]):
-        held = (P_base[i] if base else 0.0) + P[i]
-        if active[i] and held < 0.0:
-            q[i] = -held / (rho[i] * rho[i])
-            u += q[i] * cdt / beta[i]
-        else:
-            q[i] = 0.0
-    return u
+    n = active.shape[0]
+    part = np.zeros((_chunks(n), 1))
+    for c in prange(part.shape[0]):
+        u = 0.0
+        for i in range(c * CHUNK, min(n, (c + 1) * CHUNK)):
+            held = (P_base[i] if base else 0.0) + P[i]
+            if active[i] and held < 0.0:
+                q[i] = -held / (rho[i] * rho[i])
+                u += q[i] * cdt / beta[i]
+            else:
+                q[i] = 0.0
+        part[c, 0] = u
+    return _column_sums(part)[0]
 
 
 @njit(parallel=True, **JIT)
