@@ -69,52 +69,6 @@ def aggregate_map(pos, n, size, agg):
 
 
 @njit(**JIT)
-def coarse_matrix(n, nbr, count, grad, src, agg, active, kappa, E):
-    """E[a, k] = E_{a, a-k} (banded lower storage, k = 0..half-band) of E = kappa W^T W,
-    W_ia = (B z_a)_i = sum_j (z_a,i + z_a,j) g_ij over fluid i, z_a the active particles of
-    aggregate a (an image j counts as its source). E is zeroed first."""
-    E[:, :] = 0.0
-    hb = E.shape[1] - 1
-    ids = np.empty(MAX_LOCAL, dtype=np.int64)
-    wx = np.empty(MAX_LOCAL)
-    wy = np.empty(MAX_LOCAL)
-    for i in range(n):
-        m = 0
-        ai = agg[i]
-        if active[i]:
-            ids[0] = ai
-            wx[0] = 0.0
-            wy[0] = 0.0
-            m = 1
-            for k in range(count[i]):
-                wx[0] += grad[i, k, 0]
-                wy[0] += grad[i, k, 1]
-        for k in range(count[i]):
-            j = nbr[i, k]
-            s = j if j < n else src[j - n]
-            if not active[s]:
-                continue
-            a = agg[s]
-            u = 0
-            while u < m and ids[u] != a:
-                u += 1
-            if u == m:
-                if m == MAX_LOCAL:
-                    continue
-                ids[m] = a
-                wx[m] = 0.0
-                wy[m] = 0.0
-                m += 1
-            wx[u] += grad[i, k, 0]
-            wy[u] += grad[i, k, 1]
-        for u in range(m):
-            for v in range(m):
-                d = ids[u] - ids[v]
-                if 0 <= d <= hb:
-                    E[ids[u], d] += kappa * (wx[u] * wx[v] + wy[u] * wy[v])
-
-
-@njit(**JIT)
 def band_cholesky(E):
     """In place: E (banded lower, E[a, k] = E_{a, a-k}) becomes L with L L^T = E. A row without
     weight (an aggregate with no active particle), or one that is not positive after
