@@ -89,6 +89,11 @@ def test_twist_in_pose_and_wrench_out(tmp_path, ros_domain_id):
         c.send()
         c.spin_for(0.1)
         c.spin_for(1.0, every=lambda: c.send(vx=0.4, wy=-0.5))
+        # a node that is still compiling a kernel for the moving frame falls behind real time:
+        # keep commanding until it has simulated the second (at most 10 s more)
+        end = time.monotonic() + 10.0
+        while c.poses[-1].pose.position.x - x0 <= 0.2 and time.monotonic() < end:
+            c.spin_for(0.1, every=lambda: c.send(vx=0.4, wy=-0.5))
         moving = c.poses[-1]
         assert moving.pose.position.x - x0 > 0.2
         assert moving.pose.orientation.y < -0.05       # rotation by -theta about y, theta > 0
