@@ -18,8 +18,8 @@ from .integrate import drift_and_clamp, norm2_max_sum, point_interaction, set_gr
 from .kernels import KERNEL_PAIRS, NEAR_KERNEL, lattice_sum
 from .neighbours import NeighbourList
 from .particles import Particles
-from .viscosity_switch import compression_switch
 from .pressure_force import pressure_acceleration
+from .viscosity_switch import compression_switch
 from .wall_wrench import empty_wrench, image_sources, wall_table, wall_wrench, wrench_dict
 from .walls import Container, Ghosts, copy_to_ghosts, pressure_to_ghosts
 

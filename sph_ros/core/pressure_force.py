@@ -39,7 +39,8 @@ def _pressure_acceleration(kid, with_av, with_nu):
     def pressure_acceleration(pos, vel, rho, p, n, nbr, count, mass, R, h, alpha, c0, nu, acc):
         """acc[:n] += pressure + viscous accelerations; the caller pre-fills acc."""
         eps = 0.01 * h * h
-        k_av = c0 * h * mass     # m Pi_ij = -(alpha_i + alpha_j) k_av vr / ((r^2 + eps)(rho_i + rho_j))
+        # m Pi_ij = -(alpha_i + alpha_j) k_av vr / ((r^2 + eps)(rho_i + rho_j))
+        k_av = c0 * h * mass
         last = alpha.shape[0] - 1              # 0: one alpha for every pair
         k_nu = 16.0 * nu * mass               # m / rho_avg 8 nu = k_nu / (rho_i + rho_j)
         pr = np.empty(p.shape[0])             # p/rho^2 once per particle, not once per pair

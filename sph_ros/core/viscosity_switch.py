@@ -1,15 +1,18 @@
 """The compression switch of Monaghan's artificial viscosity: alpha rises where the liquid is
 compressed fast (an impact, a jet landing) and stays at its base value elsewhere.
 
-Morris & Monaghan (1997, J. Comput. Phys. 136, 41) give every particle its own alpha, driven by
-the compression rate and relaxing back over a few sound-crossing times:
+Morris & Monaghan (1997, J. Comput. Phys. 136, 41) give every particle its own alpha, raised by
+the compression rate and relaxing back over a time tau:
 
-    d alpha/dt = -(alpha - alpha_min) / tau + max(-div v, 0) (alpha_max - alpha),  tau = h / (l c0)
+    d alpha/dt = -(alpha - alpha_min) / tau + max(-div v, 0) (alpha_max - alpha)
 
-The relaxation time tau is a fraction of a WCSPH step's sound-crossing time and shorter than a
-DFSPH step, so alpha is used at its quasi-steady value, the fixed point of that equation:
+Here alpha takes, at every step, the value at which the two terms balance, with
+tau = h / (SWITCH_SCALE c0):
 
-    alpha = alpha_min + (alpha_max - alpha_min) x / (1 + x),   x = max(-div v, 0) h / (l c0)
+    alpha = alpha_min + (alpha_max - alpha_min) x / (1 + x),   x = max(-div v, 0) h / (SWITCH_SCALE c0)
+
+So alpha has no memory: it follows the compression at once, with no rise time (a wall impact
+lasts about a millisecond, less than any useful tau) and no decay after it.
 
 A free-slip impact is otherwise elastic in SPH: the compression a wall impact stores in the
 particles (c0^2 (drho/rho)^2 / 2 per unit mass, equal to the kinetic energy it stopped, whatever
@@ -25,9 +28,10 @@ from numba import njit
 
 from .numba_config import JIT
 
-# l of the switch: x = 1 at a compression rate of SWITCH_SCALE c0 / h (a pair closing a kernel
-# radius in 1 / SWITCH_SCALE sound-crossing times): a wall impact at the flow speed gives
-# x ~ 10-40, the acoustic noise of a weakly compressible liquid x < 0.1
+# The switch's sensitivity: x = 1 at a compression rate of SWITCH_SCALE c0 / h. Where the tongue
+# of the Buchner dam break hits the far wall at 4.5 m/s (H/40) the largest x reads 4 (WCSPH) and
+# 2.6 (DFSPH) at instants 2.5 ms apart; a WCSPH tank at rest keeps alpha below 0.053
+# (x < 0.003), an accelerated tank single surface particles at 0.14 (x ~ 0.1)
 SWITCH_SCALE = 0.02
 
 
