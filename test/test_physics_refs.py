@@ -186,7 +186,8 @@ def test_near_density_and_near_pressure_match_naive_twins():
     pos = pos[order]
     nl.build(pos)
     rho_near = np.empty(n)
-    density_pass[NEAR_KERNEL](pos, n, nl.nbr, nl.count, mass, R, 1.0, rho_near)
+    density_pass[NEAR_KERNEL](pos, np.zeros_like(pos), n, nl.nbr, nl.count, mass, R, 1.0,
+                              rho_near, np.empty(0))
     expect = naive.density(pos, np.zeros((0, 2)), mass, NEAR_KERNEL, R, 1.0)
     np.testing.assert_allclose(rho_near, expect, rtol=1e-12)
     rest, k = float(np.median(rho_near)), 3.7e5

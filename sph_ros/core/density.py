@@ -20,38 +20,20 @@ from .kernels import kernel_dw_r, kernel_w, specialise
 from .numba_config import JIT
 
 
-def _density_pass(kid):
+def _density_pass(kid, gid=-1):
     """rho_i = (m / lattice) (W(0) + sum_j W(r_ij)): the density sum (lattice = S) or, with the
     near kernel and lattice = 1, the near-density (Clavet et al. 2005: large only where
-    particles cluster)."""
+    particles cluster). With a gradient kernel gid (density_pass[kid, gid]) the same pair loop
+    also gives the velocity divergence div v_i = (1 / rho_i) sum_j m (v_j - v_i) . grad W_ij,
+    which viscosity_switch.py turns into each particle's artificial viscosity; without one,
+    vel and div are not read."""
+    with_div = gid >= 0
+
     @njit(parallel=True, **JIT)
-    def density_pass(pos, n, nbr, count, mass, R, lattice, rho):
+    def density_pass(pos, vel, n, nbr, count, mass, R, lattice, rho, div):
         scale = mass / lattice
         for i in prange(n):
             xi, yi = pos[i, 0], pos[i, 1]
-            s = kernel_w(kid, 0.0, R)
-            for k in range(count[i]):
-                j = nbr[i, k]
-                dx = xi - pos[j, 0]
-                dy = yi - pos[j, 1]
-                s += kernel_w(kid, math.sqrt(dx * dx + dy * dy), R)
-            rho[i] = scale * s
-    return density_pass
-
-
-density_pass = specialise(_density_pass)
-
-
-def _density_divergence_pass(kid, gid):
-    """The density sum (kernel kid) and, in the same pair loop, the velocity divergence
-    div v_i = (1 / rho_i) sum_j m (v_j - v_i) . grad W_ij (gradient kernel gid), which
-    viscosity_switch.py turns into each particle's artificial viscosity."""
-    @njit(parallel=True, **JIT)
-    def density_divergence_pass(pos, vel, n, nbr, count, mass, R, lattice, rho, div):
-        scale = mass / lattice
-        for i in prange(n):
-            xi, yi = pos[i, 0], pos[i, 1]
-            vxi, vyi = vel[i, 0], vel[i, 1]
             s = kernel_w(kid, 0.0, R)
             d = 0.0
             for k in range(count[i]):
@@ -60,13 +42,16 @@ def _density_divergence_pass(kid, gid):
                 dy = yi - pos[j, 1]
                 r = math.sqrt(dx * dx + dy * dy)
                 s += kernel_w(kid, r, R)
-                d += ((vel[j, 0] - vxi) * dx + (vel[j, 1] - vyi) * dy) * kernel_dw_r(gid, r, R)
+                if with_div:
+                    d += ((vel[j, 0] - vel[i, 0]) * dx
+                          + (vel[j, 1] - vel[i, 1]) * dy) * kernel_dw_r(gid, r, R)
             rho[i] = scale * s
-            div[i] = mass * d / rho[i]
-    return density_divergence_pass
+            if with_div:
+                div[i] = mass * d / rho[i]
+    return density_pass
 
 
-density_divergence_pass = specialise(_density_divergence_pass)
+density_pass = specialise(_density_pass)
 
 
 @njit(**JIT)

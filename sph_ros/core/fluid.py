@@ -12,7 +12,7 @@ import numpy as np
 
 from .body_force import apply_body_force, pressure_to_images
 from .config import SimConfig
-from .density import density_divergence_pass, density_pass, near_pressure
+from .density import density_pass, near_pressure
 from .frame import ContainerFrame
 from .integrate import drift_and_clamp, norm2_max_sum, point_interaction, set_gravity
 from .kernels import KERNEL_PAIRS, NEAR_KERNEL, lattice_sum
@@ -33,7 +33,9 @@ WALL_INSET = 0.25
 # sat 0.0008 m from the wall reached 2 254 m/s in 0.01 s with every density below the guard).
 GUARD_SPEED_FACTOR = 20.0
 
-_NO_ALPHA = np.zeros(1)      # the alpha argument of a pair pass without artificial viscosity
+# the alpha argument of a pair pass without artificial viscosity (and the unread div argument
+# of a density pass without the divergence)
+_NO_ALPHA = np.zeros(1)
 
 
 class Diverged(RuntimeError):
@@ -152,14 +154,14 @@ class Fluid:
         """rho of every particle by the SPH sum (images included); images get their source's.
         With the viscosity switch the same pair loop measures div v, which sets each alpha."""
         P, cfg = self.particles, self.config
-        args = (self.grid.nbr, self.grid.count, cfg.mass, cfg.support, self.lattice)
+        args = (self.all_pos, self.all_vel, P.n, self.grid.nbr, self.grid.count, cfg.mass,
+                cfg.support, self.lattice, self.all_rho)
         if self.switched_viscosity:
             if self._div.shape[0] != P.n:
                 self._div = np.empty(P.n)
-            density_divergence_pass[self.density_kernel, self.gradient_kernel](
-                self.all_pos, self.all_vel, P.n, *args, self.all_rho, self._div)
+            density_pass[self.density_kernel, self.gradient_kernel](*args, self._div)
         else:
-            density_pass[self.density_kernel](self.all_pos, P.n, *args, self.all_rho)
+            density_pass[self.density_kernel](*args, _NO_ALPHA)
         P.rho[:] = self.all_rho[:P.n]
         self._set_alpha()
         copy_to_ghosts(P.rho, P.n, self.ghosts.src, self.all_rho)
@@ -294,8 +296,8 @@ class Fluid:
             self._near = (np.empty(n), np.empty(n), rest)
         rho_near, p_near, rest = self._near
         # the near-density is the density sum with the sharp kernel and no lattice scaling
-        density_pass[NEAR_KERNEL](self.all_pos, n, self.grid.nbr, self.grid.count, cfg.mass,
-                                  cfg.support, 1.0, rho_near)
+        density_pass[NEAR_KERNEL](self.all_pos, self.all_vel, n, self.grid.nbr, self.grid.count,
+                                  cfg.mass, cfg.support, 1.0, rho_near, _NO_ALPHA)
         near_pressure(rho_near, rest, cfg.near_pressure * cfg.c0 ** 2, p_near)
         pressure_acceleration[NEAR_KERNEL, False, False](
             self.all_pos, self.all_vel, self.all_rho, self.with_ghosts(p_near), n, self.grid.nbr,
