@@ -185,6 +185,18 @@ def coarse_matrix(n, wid, wval, wcnt, kappa, E):
 
 
 @njit(**JIT)
+def _w_row(y, wid, wval, wcnt, i):
+    """Row i of W y: sum over the aggregates u that particle i's w touches of y_u w_iu."""
+    dx = 0.0
+    dy = 0.0
+    for u in range(wcnt[i]):
+        c = y[wid[i, u]]
+        dx += c * wval[i, u, 0]
+        dy += c * wval[i, u, 1]
+    return dx, dy
+
+
+@njit(**JIT)
 def coarse_step(r, mask, agg, wid, wval, wcnt, L, scale, y, p, dp):
     """The coarse part of the solution of A x = r: p = Z E^-1 Z^T r, and its velocity change
     dp = scale W E^-1 Z^T r (scale = -dt m, the push's) without a pair pass. Returns r . p."""
@@ -199,12 +211,7 @@ def coarse_step(r, mask, agg, wid, wval, wcnt, L, scale, y, p, dp):
         s += rc[a] * y[a]
     for i in range(r.shape[0]):
         p[i] = y[agg[i]] if mask[i] else 0.0
-        dx = 0.0
-        dy = 0.0
-        for u in range(wcnt[i]):
-            c = y[wid[i, u]]
-            dx += c * wval[i, u, 0]
-            dy += c * wval[i, u, 1]
+        dx, dy = _w_row(y, wid, wval, wcnt, i)
         dp[i, 0] = scale * dx
         dp[i, 1] = scale * dy
     return s
@@ -230,12 +237,7 @@ def deflate(r, mask, agg, wid, wval, wcnt, L, cm, scale, y, z, dz):
             c = y[agg[i]]
             z[i] += c
             s += r[i] * c
-        dx = 0.0
-        dy = 0.0
-        for u in range(wcnt[i]):
-            c = y[wid[i, u]]
-            dx += c * wval[i, u, 0]
-            dy += c * wval[i, u, 1]
+        dx, dy = _w_row(y, wid, wval, wcnt, i)
         dz[i, 0] += scale * dx
         dz[i, 1] += scale * dy
     return s
