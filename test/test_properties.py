@@ -9,6 +9,7 @@ import math
 import sys
 import warnings
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
@@ -121,6 +122,18 @@ def test_resize_accepts_valid_sizes_and_refuses_the_rest_unchanged(sim, width, h
         with pytest.raises(ValueError, match=f"container {bad}"):
             sim.resize(width, height)
         assert sim.container_target == before
+
+
+@pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
+def test_a_vanishing_speed_of_sound_leaves_every_alpha_finite(solver):
+    # sound_speed = 5e-324 is a valid value; the viscosity switch divides by a fraction of c0,
+    # which underflows to zero there: alpha must come out at alpha_max, not NaN or an exception
+    sim = Simulation.from_scene("dam_break", dx=0.1, solver=solver)
+    sim.advance(0.02)
+    sim.update_config(sound_speed=5e-324)
+    assert np.all(np.isfinite(sim.fluid.alpha))
+    assert sim.fluid.alpha_peak == pytest.approx(sim.config.artificial_viscosity_max)
+    assert 0.0 < sim.solver.max_dt() <= sim.config.dt_max
 
 
 LIVE = sorted(n for n in NUMERIC if n not in REBUILD_FIELDS)

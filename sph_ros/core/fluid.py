@@ -137,6 +137,12 @@ class Fluid:
         """div v of every particle [1/s] from the last density pass (empty with the switch off)."""
         return self._div if self.switched_viscosity else np.empty(0)
 
+    def set_divergence(self, div: np.ndarray) -> None:
+        """div v of every particle from a solver that knows it better than the density pass
+        (DFSPH, after its divergence solve), and the alphas that follow from it."""
+        self._div = np.ascontiguousarray(div, dtype=np.float64)
+        self._set_alpha()
+
     def _set_alpha(self) -> None:
         """Each particle's alpha from the last density pass's div v (switch on), else one."""
         cfg, n = self.config, self.particles.n

@@ -24,6 +24,8 @@ have div v <= 0 nowhere faster than the switch's scale and keep alpha_min.
 """
 from __future__ import annotations
 
+import math
+
 from numba import njit
 
 from .numba_config import JIT
@@ -37,13 +39,16 @@ SWITCH_SCALE = 0.02
 
 @njit(**JIT)
 def compression_switch(div, h, c0, alpha_min, alpha_max, alpha):
-    """alpha_i of every particle from its velocity divergence div_i [1/s]; returns the largest."""
-    k = h / (SWITCH_SCALE * c0)
+    """alpha_i of every particle from its velocity divergence div_i [1/s]; returns the largest.
+    Written as 1 - 1/(1 + x) so that a speed of sound too small to divide by (x = inf) gives
+    alpha_max, not NaN."""
+    denom = SWITCH_SCALE * c0
+    k = h / denom if denom > 0.0 else math.inf
     span = alpha_max - alpha_min
     peak = alpha_min
     for i in range(div.shape[0]):
-        x = max(-div[i] * k, 0.0)
-        a = alpha_min + span * x / (1.0 + x)
+        x = -div[i] * k if div[i] < 0.0 else 0.0
+        a = alpha_min + span * (1.0 - 1.0 / (1.0 + x))
         alpha[i] = a
         peak = max(peak, a)
     return peak

@@ -213,10 +213,11 @@ class DFSPH(Solver):
         vmax = math.sqrt(self._vmax2)
         if vmax > 0.0:
             dt = min(dt, self.cfl * cfg.h / vmax)
-        if fluid.alpha_peak > 0.0:
+        viscous = fluid.alpha_peak * cfg.c0
+        if viscous > 0.0:
             # Monaghan's viscosity is nu = alpha c0 h / 8 in 2-D, integrated explicitly; the
             # switch's largest alpha bounds the step
-            dt = min(dt, cfg.viscous_number * 8.0 * cfg.h / (fluid.alpha_peak * cfg.c0))
+            dt = min(dt, cfg.viscous_number * 8.0 * cfg.h / viscous)
         if not dt > 0.0:           # |v| overflowed to inf: no step can be taken
             fluid.check_finite(math.inf, "velocities")
         return dt
@@ -254,12 +255,18 @@ class DFSPH(Solver):
         pv = np.zeros(P.n)
         per_step = cfg.divergence_tolerance * P.n * cfg.rest_density / dt
         aim = per_step * dt / horizon
-        div = ConstraintSolve(
+        solve = ConstraintSolve(
             fluid, self._tables(), kind="divergence", dt=dt, base=P.p, pressure=pv,
             wall_velocity=fluid.walls.velocity, tolerance=aim,
             min_neighbours=self.min_neighbours, accept=per_step,
-            coarse=self._coarse_level(), coarse_always=self.coarse_always).run()
+            coarse=self._coarse_level(), coarse_always=self.coarse_always)
+        div = solve.run()
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
+        # the viscosity switch of the next step reads the compression left in the final
+        # velocities (the solve's residual D rho / Dt = -rho div v), not that of v* before
+        # this solve removed it
+        if fluid.switched_viscosity:
+            fluid.set_divergence(-solve.e * (cfg.mass / self.m_rho) / P.rho)
         vmax2, vsum2 = norm2_max_sum(P.vel)
         fluid.check_finite(vsum2, "velocities")
         self._vmax2 = vmax2
