@@ -140,3 +140,19 @@ def test_the_precision_plot_has_a_legend_entry_per_series_and_no_overlapping_lab
 def test_the_node_documentation_lists_the_parameters_as_declared():
     from sph_ros.bridge.parameters import markdown_table
     assert markdown_table() in (REPO / "docs/node.md").read_text()
+
+
+def test_peers_median_row_takes_each_rounds_ratio_against_its_own_peer_run():
+    # rounds on a drifting machine: the second round ran 2x slower for both codes, so its own
+    # pair's ratio (0.5) is the answer, not sph_ros's median against the peer's median
+    from sph_ros.bench.peers import _median_rows
+    runs = [{"code": "peer", "dx": 0.02, "wall_s_per_sim_s": 10.0},
+            {"code": "ours", "dx": 0.02, "wall_s_per_sim_s": 5.0, "ratio": 0.5},
+            {"code": "peer", "dx": 0.02, "wall_s_per_sim_s": 20.0},
+            {"code": "ours", "dx": 0.02, "wall_s_per_sim_s": 10.0, "ratio": 0.5},
+            {"code": "peer", "dx": 0.02, "wall_s_per_sim_s": 12.0},
+            {"code": "ours", "dx": 0.02, "wall_s_per_sim_s": 9.0, "ratio": 0.75}]
+    peer, ours = _median_rows(runs)
+    assert (peer["code"], peer["wall_s_per_sim_s"], peer["round"]) == ("peer", 12.0, "median of 3")
+    assert "ratio" not in peer
+    assert (ours["wall_s_per_sim_s"], ours["ratio"]) == (9.0, 0.5)

@@ -19,6 +19,16 @@ def _floats(text: str) -> tuple:
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}")
 
 
+def _rounds(text: str) -> int:
+    try:
+        k = int(text)
+    except ValueError:
+        k = 0
+    if k < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return k
+
+
 def parser() -> argparse.ArgumentParser:
     from . import __doc__ as overview
     ap = argparse.ArgumentParser(prog="sph_bench", description=overview,
@@ -69,6 +79,9 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--coarse-block", type=int, default=0,
                    help="also run sph_ros with the solves' coarse level of this block size "
                         "(cells; 0: only the defaults)")
+    r.add_argument("--rounds", type=_rounds, default=None,
+                   help="alternating rounds of peer and sph_ros runs per spacing, reported "
+                        "each and as the median (default: 1 with --quick, else 3)")
 
     sub.add_parser("container", parents=[common],
                    help="a liquid in a moving container against analytic answers: rest, tilt, "
@@ -108,8 +121,9 @@ def main(argv=None) -> int:
         return throughput.main(args.quick, args.out, args.max_n)
     if args.command == "peers":
         from . import peers
+        rounds = args.rounds if args.rounds is not None else (1 if args.quick else 3)
         return peers.main(args.quick, args.out, args.dx, args.peer_python, args.t_end,
-                          args.coarse_block)
+                          args.coarse_block, rounds)
     from . import stress
     return stress.main(args.quick, args.out, args.case)
 

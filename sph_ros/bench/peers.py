@@ -2,7 +2,9 @@
 
 For each spacing dx the peer (pysplishsplash, in its own Python: splishsplash_runner.py) runs at
 particle radius dx / 2, then sph_ros (`solver="dfsph"`, defaults) at dx, both to the same
-simulated time, one after the other so that both see the same machine load. Each reports wall
+simulated time, one after the other so that both see the same machine load, in `rounds`
+alternating rounds (peer, sph_ros, peer, sph_ros, ...): a machine whose speed drifts over
+minutes then reads in the median ratio of the rounds, not in one pair. Each reports wall
 seconds per simulated second with its initialisation excluded (the peer: between its first
 and last time-step callbacks; sph_ros: Simulation.advance after a JIT warm-up, its first step
 included). Both run with passive OpenMP waiting: on a shared machine a spinning OpenMP team
@@ -38,7 +40,7 @@ INSTALL = ("pysplishsplash is not importable by {python}. Install it into a virt
            "  python3 -m venv ~/peers-venv && ~/peers-venv/bin/pip install pysplishsplash numpy\n"
            "  sph_bench peers --peer-python ~/peers-venv/bin/python   (or SPH_PEER_PYTHON=...)")
 
-COLUMNS = [("code", "code", ""), ("dx [m]", "dx", "g"), ("particle radius [m]", "radius", "g"),
+COLUMNS = [("code", "code", ""), ("round", "round", ""), ("dx [m]", "dx", "g"), ("particle radius [m]", "radius", "g"),
            ("particles", "particles", "d"), ("viscosity [m^2/s]", "viscosity", "g"),
            ("steps", "steps", "d"),
            ("iterations / step", "iterations", ".2f"),
@@ -103,8 +105,33 @@ def run_sph_ros(dx: float, t_end: float, coarse_block: int | None = None) -> dic
             "note": f"{len(failed)} DFSPHConvergenceWarning" if failed else ""}
 
 
+def _median(values):
+    v = sorted(values)
+    k = len(v) // 2
+    return v[k] if len(v) % 2 else 0.5 * (v[k - 1] + v[k])
+
+
+def _median_rows(runs: list[dict]) -> list[dict]:
+    """One row per code: the median wall time over its rounds, and the median of the rounds'
+    ratios (each sph_ros run against the peer run of its own round)."""
+    out = []
+    for code in dict.fromkeys(r["code"] for r in runs):
+        mine = [r for r in runs if r["code"] == code and r.get("wall_s_per_sim_s")]
+        if not mine:
+            continue
+        row = {k: mine[0][k] for k in ("code", "dx", "radius", "particles") if k in mine[0]}
+        row["round"] = f"median of {len(mine)}"
+        row["wall_s_per_sim_s"] = _median([r["wall_s_per_sim_s"] for r in mine])
+        ratios = [r["ratio"] for r in mine if "ratio" in r]
+        if ratios:
+            row["ratio"] = _median(ratios)
+        row["note"] = ""
+        out.append(row)
+    return out
+
+
 def main(quick: bool, out: Path, dxs=None, peer_python: str | None = None,
-         t_end: float = T_END, coarse_block: int = 0) -> int:
+         t_end: float = T_END, coarse_block: int = 0, rounds: int = 1) -> int:
     python = peer_python or os.environ.get("SPH_PEER_PYTHON") or sys.executable
     why = peer_available(python)
     if why:
@@ -114,23 +141,31 @@ def main(quick: bool, out: Path, dxs=None, peer_python: str | None = None,
     info = machine.describe()
     rows = []
     for dx in dxs:
-        Progress("peers").done(f"SPlisHSPlasH, radius {0.5 * dx:g} m ...")
-        peer = run_peer(python, dx, t_end)
-        rows.append(peer)
-        Progress("peers").done(f"sph_ros, dx {dx:g} m ...")
-        runs = [run_sph_ros(dx, t_end)]
-        if coarse_block > 0:
-            runs.append(run_sph_ros(dx, t_end, coarse_block))
-        for ours in runs:
-            if peer.get("wall_s_per_sim_s"):
-                ours["ratio"] = ours["wall_s_per_sim_s"] / peer["wall_s_per_sim_s"]
-            rows.append(ours)
+        runs = []
+        for k in range(1, rounds + 1):
+            Progress("peers").done(f"round {k}/{rounds}: SPlisHSPlasH, radius {0.5 * dx:g} m ...")
+            peer = run_peer(python, dx, t_end)
+            runs.append(peer)
+            Progress("peers").done(f"round {k}/{rounds}: sph_ros, dx {dx:g} m ...")
+            ours = [run_sph_ros(dx, t_end)]
+            if coarse_block > 0:
+                ours.append(run_sph_ros(dx, t_end, coarse_block))
+            for row in ours:
+                if peer.get("wall_s_per_sim_s"):
+                    row["ratio"] = row["wall_s_per_sim_s"] / peer["wall_s_per_sim_s"]
+            runs += ours
+            for row in runs[-1 - len(ours):]:
+                row["round"] = str(k)
+        rows += runs
+        if rounds > 1:
+            rows += _median_rows(runs)
     info["load_average_end"] = machine.load_average()
     md = [f"## Peers: dam break against SPlisHSPlasH ({t_end:g} s simulated)", "",
           f"Machine: {machine.summary(info)}", "",
           "1 m x 2 m column, DFSPH both, density and divergence tolerances 0.1 %, matched "
-          "spacing (SPlisHSPlasH particle radius = dx / 2), run one after the other; wall time "
-          "without initialisation; passive OpenMP waiting for both.", "",
+          "spacing (SPlisHSPlasH particle radius = dx / 2), run one after the other in "
+          f"{rounds} alternating round(s); wall time without initialisation; passive OpenMP "
+          "waiting for both. The median row's ratio is the median of the rounds' ratios.", "",
           report.table(rows, COLUMNS), ""]
     text = "\n".join(md)
     print(text)
