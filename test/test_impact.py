@@ -198,6 +198,31 @@ def test_scores_of_the_measured_series_against_themselves():
     assert validation.scores(s)["P1_error"] == pytest.approx(0.1, abs=2e-3)
 
 
+def test_validation_rows_keep_the_first_spacing_and_the_range_over_all(monkeypatch):
+    """Each case runs at every spacing; its row is the first run (whose series the plot
+    uses) with each score's range over the runs, and no range where a run has none."""
+    seen = []
+
+    def fake_run(case, max_wall_s):
+        seen.append((case.solver, case.per_height, case.spacing, case.dx))
+        score = {1.0: 0.30, 0.995: 0.20, 1.005: 0.40}[case.spacing]
+        return {"solver": case.solver, "per_height": case.per_height, "P1_error": score,
+                "plateau": 0.5 + score, "first_impact": 2.7,
+                "jet_peak": math.nan if case.spacing == 1.005 else 2.0, "series": case.spacing}
+
+    monkeypatch.setattr(validation, "run_case", fake_run)
+    rows = validation.benchmark(["dfsph"], [40], 1.0, spacings=(1.0, 0.995, 1.005))
+    assert [s[2] for s in seen] == [1.0, 0.995, 1.005]
+    assert seen[1][3] == pytest.approx(0.995 * validation.H / 40)
+    (row,) = rows
+    assert row["series"] == 1.0 and row["P1_error"] == 0.30
+    assert row["P1_error_range"] == "0.2–0.4"
+    assert row["plateau_range"] == "0.7–0.9"
+    assert row["first_impact_range"] == "2.7–2.7"
+    assert row["jet_peak_range"] is None
+    assert "P1_error_range" not in validation.benchmark(["dfsph"], [40], 1.0)[0]
+
+
 def test_run_up_separates_the_jet_from_detached_drops():
     dx, R, W = 0.01, 0.03, 1.0
     jet = np.column_stack([np.full(50, W - 0.5 * dx), (np.arange(50) + 0.5) * dx])   # to 0.5 m

@@ -46,11 +46,12 @@ class Plan:
     max_wall_s: float      # per run: a setting slower than this is reported as stopped
     policies: tuple = POLICIES
     validation: tuple = (40, 80)   # particles per column height of the Buchner dam break
+    validation_spacings: tuple = validation.SPACINGS   # its runs per case (multiples of dx)
 
 
 QUICK = Plan(dx=(0.1, 0.05), reference_dx=0.025, settle=1.0, max_wall_s=30.0,
              policies=(DEFAULT_POLICY, Policy("kdk", 2.0), Policy("euler", 1.0)),
-             validation=(40,))
+             validation=(40,), validation_spacings=(1.0,))
 FULL = Plan(dx=(0.08, 0.04, 0.02), reference_dx=0.01, settle=3.0, max_wall_s=1800.0)
 
 
@@ -132,7 +133,8 @@ def _rms(e) -> float:
 def benchmark(plan: Plan, validation_only: bool = False) -> dict:
     dam_rows, tank_rows, skipped = [], [], []
     available = [s for s in SOLVERS if not solver_available(s)]
-    impact_rows = validation.benchmark(available, plan.validation, plan.max_wall_s)
+    impact_rows = validation.benchmark(available, plan.validation, plan.max_wall_s,
+                                       plan.validation_spacings)
     if validation_only:
         return {"dam_break": dam_rows, "hydrostatics": tank_rows, "impact": impact_rows,
                 "skipped": skipped}
@@ -235,7 +237,8 @@ def main(quick: bool, out: Path, dx: tuple | None = None, reference_dx: float | 
     plan = QUICK if quick else FULL
     plan = Plan(dx=tuple(sorted(dx or plan.dx, reverse=True)),
                 reference_dx=reference_dx or plan.reference_dx, settle=plan.settle,
-                max_wall_s=plan.max_wall_s, policies=plan.policies, validation=plan.validation)
+                max_wall_s=plan.max_wall_s, policies=plan.policies, validation=plan.validation,
+                validation_spacings=plan.validation_spacings)
     info = machine.describe()
     result = benchmark(plan, validation_only)
     info["load_average_end"] = machine.load_average()

@@ -54,18 +54,26 @@ FALL_BACK = 0.1                # run-up below its peak by this [H]: it has falle
 RIGHT = WALLS.index("right")
 
 
+# The full plan runs each case again at these multiples of its dx: the impact is chaotic, and
+# DFSPH's P1 error moves between runs whose spacing differs by under 1 % (0.26-0.36 at H/40)
+SPACINGS = (1.0, 0.995, 1.005)
+SPREAD_KEYS = ("P1_error", "plateau", "first_impact", "jet_peak")
+
+
 @dataclass(frozen=True)
 class Case:
     solver: str
     per_height: int            # particles per column height H
+    spacing: float = 1.0       # dx as a multiple of H / per_height
 
     @property
     def dx(self) -> float:
-        return H / self.per_height
+        return H / self.per_height * self.spacing
 
     @property
     def label(self) -> str:
-        return f"validation dam break {self.solver} H/{self.per_height}"
+        extra = "" if self.spacing == 1.0 else f" (dx x {self.spacing:g})"
+        return f"validation dam break {self.solver} H/{self.per_height}{extra}"
 
 
 def time_scale(gravity: float) -> float:
@@ -182,8 +190,23 @@ def _cost(rec: RunRecord) -> dict:
             "wall_per_sim_s": rec.wall_per_sim_s, "note": "; ".join(rec.lost)}
 
 
-def benchmark(solvers, resolutions, max_wall_s: float) -> list[dict]:
-    return [run_case(Case(solver, k), max_wall_s) for k in resolutions for solver in solvers]
+def benchmark(solvers, resolutions, max_wall_s: float, spacings=(1.0,)) -> list[dict]:
+    """One row per solver and resolution: the run at the first spacing, with the range of
+    SPREAD_KEYS over all spacings when there are several (the other runs' series are not
+    kept)."""
+    rows = []
+    for k in resolutions:
+        for solver in solvers:
+            runs = [run_case(Case(solver, k, f), max_wall_s) for f in spacings]
+            row = runs[0]
+            if len(runs) > 1:
+                row["spacings"] = list(spacings)
+                for key in SPREAD_KEYS:
+                    v = [r[key] for r in runs if np.isfinite(r[key])]
+                    row[f"{key}_range"] = (f"{min(v):.3g}–{max(v):.3g}" if len(v) == len(runs)
+                                           else None)
+            rows.append(row)
+    return rows
 
 
 def rows_from_json(path) -> list[dict]:
@@ -208,7 +231,10 @@ COLUMNS = [("solver", "solver", ""), ("H/dx", "per_height", "d"), ("particles", 
            ("run-up top particle peak [H]", "top_peak", ".2f"), ("at T", "top_peak_T", ".2f"),
            ("falls back by T", "top_falls_T", ".2f"),
            ("jet top peak [H]", "jet_peak", ".2f"), ("at T", "jet_peak_T", ".2f"),
-           ("falls back by T", "jet_falls_T", ".2f"), ("note", "note", "")]
+           ("falls back by T", "jet_falls_T", ".2f"),
+           (f"over dx x {', '.join(f'{f:g}' for f in SPACINGS)}: P1 err", "P1_error_range", ""),
+           ("plateau", "plateau_range", ""), ("first impact", "first_impact_range", ""),
+           ("jet peak", "jet_peak_range", ""), ("note", "note", "")]
 MEASURED_ROW = {"solver": "Buchner (2002)", "plateau": float(np.mean(
     buchner.P1[(buchner.P1[:, 0] >= PLATEAU[0]) & (buchner.P1[:, 0] <= PLATEAU[1]), 1])),
     "first_impact": float(buchner.P1[np.flatnonzero(buchner.P1[:, 1] > IMPACT_LEVEL)[0], 0]),
