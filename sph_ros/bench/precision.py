@@ -38,6 +38,9 @@ MAX_DELAY_T = 0.5                              # largest gate delay the fit may 
 POLICIES = tuple(sweep((1.0, 2.0)))
 
 
+VALIDATION_SPACINGS = validation.SPACINGS
+
+
 @dataclass(frozen=True)
 class Plan:
     dx: tuple
@@ -46,7 +49,7 @@ class Plan:
     max_wall_s: float      # per run: a setting slower than this is reported as stopped
     policies: tuple = POLICIES
     validation: tuple = (40, 80)   # particles per column height of the Buchner dam break
-    validation_spacings: tuple = validation.SPACINGS   # its runs per case (multiples of dx)
+    validation_spacings: tuple = VALIDATION_SPACINGS   # its runs per case (multiples of dx)
 
 
 QUICK = Plan(dx=(0.1, 0.05), reference_dx=0.025, settle=1.0, max_wall_s=30.0,
