@@ -40,8 +40,9 @@ INSTALL = ("pysplishsplash is not importable by {python}. Install it into a virt
            "  python3 -m venv ~/peers-venv && ~/peers-venv/bin/pip install pysplishsplash numpy\n"
            "  sph_bench peers --peer-python ~/peers-venv/bin/python   (or SPH_PEER_PYTHON=...)")
 
-COLUMNS = [("code", "code", ""), ("round", "round", ""), ("dx [m]", "dx", "g"), ("particle radius [m]", "radius", "g"),
-           ("particles", "particles", "d"), ("viscosity [m^2/s]", "viscosity", "g"),
+COLUMNS = [("code", "code", ""), ("round", "round", ""), ("dx [m]", "dx", "g"),
+           ("particle radius [m]", "radius", "g"), ("particles", "particles", "d"),
+           ("viscosity [m^2/s]", "viscosity", "g"),
            ("steps", "steps", "d"),
            ("iterations / step", "iterations", ".2f"),
            ("wall s per simulated s", "wall_s_per_sim_s", ".2f"),
@@ -145,7 +146,6 @@ def main(quick: bool, out: Path, dxs=None, peer_python: str | None = None,
         for k in range(1, rounds + 1):
             Progress("peers").done(f"round {k}/{rounds}: SPlisHSPlasH, radius {0.5 * dx:g} m ...")
             peer = run_peer(python, dx, t_end)
-            runs.append(peer)
             Progress("peers").done(f"round {k}/{rounds}: sph_ros, dx {dx:g} m ...")
             ours = [run_sph_ros(dx, t_end)]
             if coarse_block > 0:
@@ -153,9 +153,9 @@ def main(quick: bool, out: Path, dxs=None, peer_python: str | None = None,
             for row in ours:
                 if peer.get("wall_s_per_sim_s"):
                     row["ratio"] = row["wall_s_per_sim_s"] / peer["wall_s_per_sim_s"]
-            runs += ours
-            for row in runs[-1 - len(ours):]:
+            for row in (peer, *ours):
                 row["round"] = str(k)
+            runs += [peer, *ours]
         rows += runs
         if rounds > 1:
             rows += _median_rows(runs)

@@ -15,6 +15,7 @@ Cost is wall seconds per simulated second of each run (after JIT: a warm-up run 
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -238,10 +239,8 @@ def pareto_panels(result: dict) -> list[dict]:
 def main(quick: bool, out: Path, dx: tuple | None = None, reference_dx: float | None = None,
          validation_only: bool = False) -> int:
     plan = QUICK if quick else FULL
-    plan = Plan(dx=tuple(sorted(dx or plan.dx, reverse=True)),
-                reference_dx=reference_dx or plan.reference_dx, settle=plan.settle,
-                max_wall_s=plan.max_wall_s, policies=plan.policies, validation=plan.validation,
-                validation_spacings=plan.validation_spacings)
+    plan = dataclasses.replace(plan, dx=tuple(sorted(dx or plan.dx, reverse=True)),
+                               reference_dx=reference_dx or plan.reference_dx)
     info = machine.describe()
     result = benchmark(plan, validation_only)
     info["load_average_end"] = machine.load_average()
