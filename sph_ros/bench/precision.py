@@ -39,6 +39,7 @@ MAX_DELAY_T = 0.5                              # largest gate delay the fit may 
 POLICIES = tuple(sweep((1.0, 2.0)))
 
 
+# named here: inside Plan the field `validation` hides the module
 VALIDATION_SPACINGS = validation.SPACINGS
 
 

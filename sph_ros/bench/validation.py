@@ -232,7 +232,7 @@ COLUMNS = [("solver", "solver", ""), ("H/dx", "per_height", "d"), ("particles", 
            ("falls back by T", "top_falls_T", ".2f"),
            ("jet top peak [H]", "jet_peak", ".2f"), ("at T", "jet_peak_T", ".2f"),
            ("falls back by T", "jet_falls_T", ".2f"),
-           (f"over dx x {', '.join(f'{f:g}' for f in SPACINGS)}: P1 err", "P1_error_range", ""),
+           ("over the spacings: P1 err", "P1_error_range", ""),
            ("plateau", "plateau_range", ""), ("first impact", "first_impact_range", ""),
            ("jet peak", "jet_peak_range", ""), ("note", "note", "")]
 MEASURED_ROW = {"solver": "Buchner (2002)", "plateau": float(np.mean(
@@ -247,6 +247,11 @@ def markdown(rows: list[dict], plot_name: str | None) -> str:
              f"{SCENE['width']:g} m x {SCENE['height']:g} m; T = t sqrt(g/H), pressure in "
              "rho g H (docs/validation.md says how each number is measured).", "",
              report.table([*rows, MEASURED_ROW], COLUMNS), ""]
+    spacings = {tuple(r["spacings"]) for r in rows if "spacings" in r}
+    if spacings:
+        lines.append("Ranges over the runs at dx x " + "; ".join(
+            ", ".join(f"{f:g}" for f in sp) for sp in sorted(spacings)) + " (the row is the run at the first).")
+        lines.append("")
     if plot_name:
         lines.append(f"Plot: {plot_name} (next to this file)")
     return "\n".join(lines)
