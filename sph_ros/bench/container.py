@@ -9,7 +9,11 @@ cost; test/test_container_physics.py asserts the quick plan's cases within their
   (as a fraction of tan theta, 0 = level) and the torque about the pivot against
   M (r_bar - c) x b, averaged over two first-mode periods;
 - acceleration: 1 m/s^2 raised smoothly over 1.5 s: surface slope against a/g and horizontal
-  wall force against M a, averaged over two periods;
+  wall force against M a, averaged over two periods. The slope is read from the liquid's
+  volume moment (volume_slope); the line fitted to the top particles (surface_slope) is
+  reported as surface_fit_ratio: the surface rises by 2 particle rows across the tank, and the
+  top row of a liquid at rest is a staircase of whole rows, so that fit reads 0.93-1.09 a/g at
+  dx 0.025-0.05 m where the volume moment reads 0.992-1.002;
 - sloshing: a 0.1 m/s push in 0.05 s; the period of the damped sinusoid fitted to the wall
   force over three periods against omega^2 = g k tanh(k h), k = pi / L;
 - spin: gravity off, a ring of liquid outside r0 = 0.3 m in a 1 m box turning at 3 rad/s about
@@ -43,6 +47,14 @@ def surface_slope(xy, dx, x0, x1):
             xs.append(xy[m][k, 0])
             ys.append(xy[m][k, 1])
     return float(np.polyfit(xs, ys, 1)[0])
+
+
+def volume_slope(xy, volume, x0, x1):
+    """Slope s of a plane surface over [x0, x1] from the liquid's volume moment: a depth
+    D + s (x - xm) holds the moment s L^3 / 12 about the middle xm, summed over the particles'
+    volumes. Unlike a fit to the top particles it is not quantised by the rows."""
+    L = x1 - x0
+    return float(12.0 * np.sum(volume * (xy[:, 0] - 0.5 * (x0 + x1))) / L ** 3)
 
 
 def first_mode_period(L, h, g):
@@ -140,13 +152,19 @@ def acceleration(solver="wcsph", dx=0.04, a=1.0, L=1.0, h=0.4) -> dict:
     # then let the residual sloshing decay: a window's mean slope depends on its phase
     sim.advance(2.0)
     T = 2.0 * first_mode_period(L, h, cfg.gravity)
-    slopes, force = [], []
+    slopes, fits, force = [], [], []
     for _ in range(20):
         sim.advance(T / 20)
-        slopes.append(surface_slope(sim.positions, dx, 0.0, L))
+        # a particle's volume is m / rho_i, but not above m / rho0: near the surface the
+        # density sum reads low because the surface cuts the kernel, not because the liquid
+        # expands (DFSPH's surface row reads 850-870 kg/m^3; with it the slope reads 6 % high)
+        volume = cfg.mass / np.maximum(sim.densities, cfg.rest_density)
+        slopes.append(volume_slope(sim.positions, volume, 0.0, L))
+        fits.append(surface_slope(sim.positions, dx, 0.0, L))
         force.append(sim.diagnostics()["wall_force_x"])
     # the liquid pushes the container backwards (-x) with M a
     return cost.result(slope_ratio=-float(np.mean(slopes)) / (a / cfg.gravity),
+                       surface_fit_ratio=-float(np.mean(fits)) / (a / cfg.gravity),
                        force_ratio=-float(np.mean(force)) / (M * a),
                        container_acceleration=sim.container_state.acceleration[0])
 
