@@ -51,6 +51,34 @@ def test_tank_at_rest_holds_hydrostatic_pressure_with_the_flow_horizon():
     assert max(speeds) < 0.03 * math.sqrt(2 * g * depth)
 
 
+def test_a_deep_fine_tank_stays_at_rest_at_the_defaults():
+    # 90 rows at dx = 0.01 m (16 000 particles, 0.89 m deep). Each part of a slow liquid's step
+    # is needed here (docs/dfsph.md, "A liquid at rest"): at the 5 ms step of dt_max the square
+    # lattice shears apart under the floor's pressure (floor 0.62-1.19 x rho0 g D); with one-level
+    # CG a density solve drives nearly every pressure negative and releases them (at 0.62 s);
+    # and idle particles' held pressure, too small to release yet over the tolerance with the
+    # rest, kept a solve restarting until max_iterations (at 1.24 s).
+    from sph_ros.bench import gauges
+    from sph_ros.bench.throughput import tank
+    sim = tank(16000, "dfsph")
+    cfg = sim.config
+    D = sim.n * cfg.dx ** 2 / sim.container[0]
+    iterations, steps, floor = 0, 0, []
+    while sim.time < 1.3:
+        sim.step()
+        d = sim.diagnostics()
+        assert solves_converged(d, cfg)
+        iterations += d["density_iterations"] + d["divergence_iterations"]
+        steps += 1
+        if sim.time > 0.5:
+            floor.append(gauges.floor_pressure(sim.positions, sim.pressures, cfg.rest_density,
+                                               cfg.gravity, cfg.dx))
+    ratio = np.array(floor) / (cfg.rest_density * cfg.gravity * D)
+    assert np.all(np.abs(ratio - 1.0) < 0.01)          # at every step, within 1 %
+    assert iterations / steps < 4.0
+    assert d["max_speed"] < 0.01 * cfg.reference_speed
+
+
 def test_a_sparse_idle_particle_does_not_keep_its_pressure():
     # A pair of drops in the air is idle in the density solve and too sparse for the divergence
     # solve, so neither solve keeps it: pressure it held used to stay (its exact release was
@@ -71,14 +99,18 @@ def test_a_sparse_idle_particle_does_not_keep_its_pressure():
     assert np.diff(sim.velocities[i, 0])[0] == pytest.approx(gap, abs=1e-12)   # no more push
 
 
-def test_tank_with_default_tolerances_converges_every_step():
+@pytest.mark.parametrize("horizon", [True, False])
+def test_tank_with_default_tolerances_converges_every_step(horizon):
     sim = Simulation.from_scene("tank", dx=0.05, solver="dfsph", depth=0.8, width=1.0,
-                                height=1.2)
+                                height=1.2, divergence_horizon=horizon)
     for _ in range(5):
         sim.advance(0.1)
         d = sim.diagnostics()
         assert solves_converged(d, sim.config)
-        assert d["divergence_horizon"] == d["dt"]          # BK's per-step test by default
+        if horizon:                  # at rest dt_max, not the flow, limits the step
+            assert d["divergence_horizon"] > d["dt"]
+        else:                        # BK's per-step test
+            assert d["divergence_horizon"] == d["dt"]
         assert d["density_error_mean"] < sim.config.density_tolerance
 
 

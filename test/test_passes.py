@@ -205,10 +205,14 @@ def test_viscosity_sweep_from_the_hot_particles_equals_the_full_sweep():
     # every particle bit for bit, while flagging only part of the liquid.
     from sph_ros.core.viscosity_switch import mark_hot
     sim = Simulation.from_scene("dam_break", dx=0.04, solver="dfsph")
-    sim.advance(0.9)
     fluid, n, cfg = sim.fluid, sim.n, sim.config
-    excess = np.maximum(fluid.alpha - cfg.artificial_viscosity, 0.0)
-    near_wall = sim.positions[:, 0] > sim.container[0] - cfg.support
+    sim.advance(0.8)
+    while sim.time < 1.2:                       # the moment of the impact
+        sim.advance(0.01)
+        excess = np.maximum(fluid.alpha - cfg.artificial_viscosity, 0.0)
+        near_wall = sim.positions[:, 0] > sim.container[0] - cfg.support
+        if excess[:n][near_wall].max() > 0.5 and (excess[n:] > 0).any():
+            break
     assert excess.shape[0] == fluid.all_pos.shape[0]
     assert excess[:n][near_wall].max() > 0.5 and (excess[n:] > 0).any()
     hot = np.empty(n, dtype=np.uint8)

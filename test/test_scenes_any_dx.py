@@ -80,13 +80,12 @@ REST_CASES = ([("wcsph", dx) for dx in seeded_dx(13, 2, 0.03, 0.07)]
 @pytest.mark.parametrize("solver, dx", REST_CASES)
 def test_tank_at_any_dx_stays_at_rest(solver, dx):
     # at rest: max speed < 1 % of sqrt(2 g H) after 0.5 s. DFSPH measures its divergence error
-    # over the flow horizon (divergence_horizon): at BK's per-step test a tank keeps moving at
-    # 0.1-0.25 m/s whatever dx (docs/dfsph.md), which the next test bounds.
+    # over the flow horizon (divergence_horizon, the default): at BK's per-step test a tank
+    # keeps moving at 0.1-0.25 m/s whatever dx (docs/dfsph.md), which the next test bounds.
     # DFSPH also holds the floor pressure at rho0 g depth within 2 % at every 0.1 s (measured
     # 0.1-0.8 %; with the divergence solve's pressure left out of the next warm start it swings
     # by 4-7 %).
-    extra = {"divergence_horizon": True} if solver == "dfsph" else {}
-    sim = Simulation.from_scene("tank", dx=dx, solver=solver, **extra)
+    sim = Simulation.from_scene("tank", dx=dx, solver=solver)
     for _ in range(5):
         sim.advance(0.1)
         if solver == "dfsph":
@@ -100,9 +99,9 @@ def test_tank_at_any_dx_stays_at_rest(solver, dx):
 
 
 @pytest.mark.parametrize("dx", seeded_dx(47, 1, 0.03, 0.07))
-def test_dfsph_tank_at_the_default_tolerance_stays_slow(dx):
+def test_dfsph_tank_with_the_per_step_test_stays_slow(dx):
     # regression bound near 2 x the measured 0.07-0.25 m/s (dx 0.0125-0.05)
-    sim = Simulation.from_scene("tank", dx=dx, solver="dfsph")
+    sim = Simulation.from_scene("tank", dx=dx, solver="dfsph", divergence_horizon=False)
     top = 0.0
     for _ in range(5):
         sim.advance(0.1)

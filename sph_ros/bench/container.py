@@ -3,8 +3,7 @@
 Each case returns what it measured as a ratio to the analytic answer (1 = exact) with its run
 cost; test/test_container_physics.py asserts the quick plan's cases within their tolerances.
 
-- rest: tank at rest, mean wall force over 1 s against the weight M g (DFSPH here and in the
-  spin with divergence_horizon, which brings a liquid to rest);
+- rest: tank at rest, mean wall force over 1 s against the weight M g;
 - tilt: tank tilted by 0.1 rad, its liquid level in the world: the surface slope in the world
   (as a fraction of tan theta, 0 = level) and the torque about the pivot against
   M (r_bar - c) x b, averaged over two first-mode periods;
@@ -91,9 +90,7 @@ class _Cost:
 
 
 def rest(solver="wcsph", dx=0.04) -> dict:
-    extra = {"divergence_horizon": True} if solver == "dfsph" else {}
-    sim = Simulation.from_scene("tank", dx=dx, depth=0.5, width=1.0, height=0.8, solver=solver,
-                                **extra)
+    sim = Simulation.from_scene("tank", dx=dx, depth=0.5, width=1.0, height=0.8, solver=solver)
     cost = _Cost(sim)
     sim.advance(0.3)
     sim.advance(1.0)           # the wrench is the mean over this call
@@ -187,10 +184,10 @@ def sloshing(h=0.5, dx=0.04, L=1.0, solver="wcsph") -> dict:
 
 
 def spin(dx=0.04, w=3.0, r0=0.3, solver="wcsph") -> dict:
-    # DFSPH comes to rest only with divergence_horizon (without it: 2-6 % of omega r_max)
-    extra = {"divergence_horizon": True} if solver == "dfsph" else {}
+    # DFSPH comes to rest with its default flow horizon (BK's per-step test keeps 2-6 % of
+    # omega r_max)
     cfg = SimConfig(dx=dx, gravity=0.0, sound_speed=25.0, artificial_viscosity=0.5,
-                    solver=solver, **extra)
+                    solver=solver)
     pos = liquid_block(cfg, 0.0, 0.0, 1.0, 1.0, precompress=False)
     pos = pos[np.hypot(pos[:, 0] - 0.5, pos[:, 1] - 0.5) > r0]
     sim = Simulation(cfg, pos, (1.0, 1.0))

@@ -85,7 +85,8 @@ def run_sph_ros(dx: float, t_end: float, coarse_block: int | None = None) -> dic
     Simulation.from_scene("dam_break", dx=dx, solver="dfsph").advance(0.01)   # JIT warm-up
     sim = Simulation.from_scene("dam_break", dx=dx, solver="dfsph")
     if coarse_block is not None:
-        sim.solver.coarse_block = coarse_block     # the solves' coarse level (off by default)
+        sim.solver.coarse_block = coarse_block     # the solves' coarse level in every step
+        sim.solver.coarse_in_flow = True
     its = steps = 0
     prog = Progress(f"sph_ros dx = {dx:g} m")
     with warnings.catch_warnings(record=True) as caught:

@@ -164,13 +164,14 @@ def benchmark(plan: Plan, validation_only: bool = False) -> dict:
                                       **hydrostatics(solver, kernel, dx, policy, plan.settle,
                                                      plan.max_wall_s)})
         if solver == "dfsph":
-            # the option for liquids that should come to rest (docs/dfsph.md, "Tolerances")
+            # BK's per-step divergence test, against the flow horizon of the default
+            # (docs/dfsph.md, "A liquid at rest")
             kernel = SimConfig().kernel
             for dx in plan.dx:
-                tank_rows.append({"solver": "dfsph+horizon", "kernel": kernel, "dx": dx,
+                tank_rows.append({"solver": "dfsph, per-step test", "kernel": kernel, "dx": dx,
                                   "policy": DEFAULT_POLICY.name,
                                   **hydrostatics(solver, kernel, dx, DEFAULT_POLICY, plan.settle,
-                                                 plan.max_wall_s, divergence_horizon=True)})
+                                                 plan.max_wall_s, divergence_horizon=False)})
     return {"dam_break": dam_rows, "hydrostatics": tank_rows, "impact": impact_rows,
             "skipped": skipped}
 

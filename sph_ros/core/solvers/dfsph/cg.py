@@ -115,6 +115,13 @@ class ConstraintSolve:
         if held > RELEASE_FRACTION * self.tolerance:
             self._release(self.q)
             rz, res, held, comp = once()
+        elif res <= self.tolerance < res + held:
+            # held pressure too small to release alone keeps the residual over the tolerance:
+            # kept, every restart would find the same state until max_iterations. It leaves
+            # the bookkeeping (its push in this step's velocities is under RELEASE_FRACTION of
+            # the tolerance)
+            release_held(self.q, self.base, self.pressure)
+            rz, res, held, comp = once()
         self.held = held
         if self.coarse_built:
             self.coarse_pending = True

@@ -37,8 +37,9 @@ in, so the next warm start is the whole pressure that acted (kept apart, the two
 against each other along the nearly force-free constant mode). clamp_negative_pressure is a
 WCSPH option; DFSPH always has p >= 0.
 
-Time step: dt = min(CFL_FACTOR x cfl_number x h / |v|max, Fluid.common_dt_limit without a speed
-of sound (wall-speed CFL, force condition on |a_np|max, viscous condition, dt_max)). Monaghan's
+Time step: dt = min(CFL_FACTOR x cfl_number x h / |v|max (in a slow liquid the speed is at least
+sqrt(p_max / rho0)), Fluid.common_dt_limit without a speed of sound (wall-speed CFL, force
+condition on |a_np|max, viscous condition, dt_max)). Monaghan's
 viscosity sets no limit: its base is explicit only in steps where it is under a share of the
 step's stable alpha (EXPLICIT_SHARE), and the rest, or in the other steps all of it, is exact
 pair impulses (viscosity_switch.pairwise_viscosity).
@@ -47,13 +48,17 @@ Near-pressure is not applied (a NearPressureIgnoredWarning says so when near_pre
 density solve already keeps particles apart, and near-pressure's rest state conflicts with the
 density constraint, whose position correction keeps loading it (energy is created).
 
-divergence_horizon: where dt_max, not the flow, limits the step (a slow or resting liquid), BK's
-per-step test lets a smooth velocity of tolerance x depth / dt pass unseen, so a tank "at rest"
-keeps moving. With the option the error is measured over the flow horizon T = cfl h / |v|max,
-the density change the remaining divergence makes while the flow moves its CFL distance; T = dt
-where the flow limits the step. The solve counts as converged at BK's per-step level and keeps
-the best accepted iterate while it aims lower; an aim out of reach backs off (AIM_GROWTH). It is
-off by default because at fine resolution the tighter aim costs many iterations per step.
+A liquid at rest (docs/dfsph.md, "A liquid at rest"). divergence_horizon (on by default): where
+dt_max, not the flow, limits the step (a slow or resting liquid), BK's per-step test lets a
+smooth velocity of tolerance x depth / dt pass unseen, so a tank "at rest" keeps moving. With
+the option the error is measured over the flow horizon T = cfl h / |v|max, the density change
+the remaining divergence makes while the flow moves its CFL distance; T = dt where the flow
+limits the step. The solve counts as converged at BK's per-step level and keeps the best
+accepted iterate while it aims lower; an aim out of reach backs off (AIM_GROWTH). In the steps
+of a slow liquid (_slow) the step is also a CFL step on the pressure speed sqrt(p_max / rho0),
+without which a deep resting lattice shears apart under the floor's pressure, and both solves
+take the coarse level (solvers/coarse.py), without which the density solve's mean tolerance
+lets the smooth mode through.
 
 Non-convergence: a solve that stops at max_iterations is counted in diagnostics()
 ("nonconverged_solves", "solver_converged") and reported as a DFSPHConvergenceWarning at most
@@ -83,15 +88,19 @@ MAX_COMPRESSION_RATIO = 50 # the density solve also iterates while one particle 
                            # lets single particles at a wall compress far more
 AIM_GROWTH = 1.1           # after a divergence solve that missed its aim the horizon is cut (to
                            # dt if BK's test rejected it), then may grow by this factor per step
-COARSE_BLOCK = 0           # aggregates of the solves' coarse level (solvers/coarse.py, A-DEF2
-                           # deflation): squares of this many neighbour-grid cells a side; 0,
-                           # none, is the default: at 5 000-16 000 particles it cuts the
-                           # iterations 1.2-6x, but a dx 0.02 m dam break then has one
-                           # non-converged solve and a 1 250-particle tank costs 2.8x the time
-                           # per step (docs/dfsph_speed.md)
+COARSE_BLOCK = 2           # aggregates of the solves' coarse level (solvers/coarse.py, A-DEF2
+                           # deflation): squares of this many neighbour-grid cells a side (0:
+                           # none). It runs in the steps the flow does not limit (a slow or
+                           # resting liquid), where the mean tolerances let the smooth mode
+                           # through: without it a 16 000-particle tank at rest lost its whole
+                           # pressure in one density solve (docs/dfsph_speed.md); in
+                           # flow-limited steps it does not pay for its builds
 COARSE_MIN_PARTICLES = 600 # below this the coarse level is skipped: in a 2 m x 0.5 m tank at
                            # dx = 0.05 m (400 particles, 10 rows) it saved 10 % of the
                            # iterations (887 against 980 in 1.2 s), less than its builds cost
+SLOW_SPEED_FRACTION = 0.1  # below this fraction of sqrt(2 g H_ref) the liquid is slow: its step
+                           # is also a CFL step on the pressure speed, and the solves take the
+                           # coarse level
 REST_SPEED_FRACTION = 0.01 # below this fraction of sqrt(2 g H_ref), speeds no longer tighten
                            # the divergence solve (divergence_horizon)
 EXPLICIT_SHARE = 0.25      # the base artificial viscosity is explicit in steps where it is under
@@ -180,6 +189,7 @@ class DFSPH(Solver):
         # with the coarse level, the divergence solve always takes its coarse step: the
         # smooth divergence that the mean tolerance lets through sets the next warm start
         self.coarse_always = True
+        self.coarse_in_flow = False  # also in flow-limited steps (sph_bench peers --coarse-block)
         self._coarse = CoarseLevel(COARSE_BLOCK)
         self._set_constants()
 
@@ -229,9 +239,15 @@ class DFSPH(Solver):
         amax = math.sqrt(self._amax2)
         fluid.check_finite(self._vmax2, "velocities")
         dt = fluid.common_dt_limit(0.0, amax, 0.0)
-        vmax = math.sqrt(self._vmax2)
-        if vmax > 0.0:
-            dt = min(dt, self.cfl * cfg.h / vmax)
+        speed = math.sqrt(self._vmax2)
+        if self._slow():
+            # at rest the step is also a CFL step on the pressure speed sqrt(p_max / rho0): the
+            # pressure acts explicitly on the particle lattice and sets its stiffness
+            P = fluid.particles
+            pmax = float(P.p.max()) if P.n else 0.0
+            speed = max(speed, math.sqrt(max(pmax, 0.0) / cfg.rest_density))
+        if speed > 0.0:
+            dt = min(dt, self.cfl * cfg.h / speed)
         if not dt > 0.0:           # |v| overflowed to inf: no step can be taken
             fluid.check_finite(math.inf, "velocities")
         return dt
@@ -241,6 +257,7 @@ class DFSPH(Solver):
         fluid = self.fluid
         P, cfg = fluid.particles, fluid.config
         horizon = self.divergence_horizon(dt)
+        coarse = self._coarse_level(dt)
 
         # 2. v* = v + AV impulses + dt (a_np + a_p(warm start) + AV up to its explicit limit)
         acc = P.acc.copy()
@@ -258,7 +275,7 @@ class DFSPH(Solver):
             tolerance=cfg.density_tolerance * P.n * cfg.rest_density,
             min_neighbours=self.min_neighbours,
             max_error=MAX_COMPRESSION_RATIO * cfg.density_tolerance * cfg.rest_density,
-            coarse=self._coarse_level()).run()
+            coarse=coarse).run()
 
         # 4. drift, neighbours, density and factor at the new positions
         fluid.drift(dt)
@@ -275,7 +292,7 @@ class DFSPH(Solver):
             fluid, self._tables(), kind="divergence", dt=dt, base=P.p, pressure=pv,
             wall_velocity=fluid.walls.velocity, tolerance=aim,
             min_neighbours=self.min_neighbours, accept=per_step,
-            coarse=self._coarse_level(), coarse_always=self.coarse_always)
+            coarse=coarse, coarse_always=self.coarse_always)
         div = solve.run()
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
         # the viscosity switch of the next step reads the compression left in the final
@@ -293,9 +310,12 @@ class DFSPH(Solver):
         self._nonpressure()
         self._record(dt, horizon, dens, div, res_aim=aim)
 
-    def _coarse_level(self):
-        """The solves' coarse level, or None (off by default: docs/dfsph_speed.md)."""
+    def _coarse_level(self, dt: float):
+        """The solves' coarse level in the steps of a slow liquid (_slow), or with
+        coarse_in_flow in every step; else None."""
         if self.coarse_block <= 0 or self.fluid.particles.n < COARSE_MIN_PARTICLES:
+            return None
+        if not (self.coarse_in_flow or self._slow()):
             return None
         self._coarse.block = self.coarse_block
         return self._coarse
@@ -334,11 +354,22 @@ class DFSPH(Solver):
         after missed aims (AIM_GROWTH). Where the flow limits the step this is dt, BK's
         per-step test; where dt_max does (a slow or resting liquid), a per-step test lets a
         smooth velocity of tolerance x depth / dt pass unseen."""
-        cfg = self.fluid.config
-        if not cfg.divergence_horizon:
+        if not self.fluid.config.divergence_horizon:
             return dt
-        v = max(math.sqrt(self._vmax2), REST_SPEED_FRACTION * cfg.reference_speed)
-        return min(max(dt, self.cfl * cfg.h / v), self._aim * dt)
+        return min(max(dt, self._flow_step()), self._aim * dt)
+
+    def _slow(self) -> bool:
+        """The liquid is slower than SLOW_SPEED_FRACTION of the scene's reference speed: it is
+        coming to rest, and neither the flow nor the flow CFL step carries it."""
+        cfg = self.fluid.config
+        return math.sqrt(self._vmax2) < SLOW_SPEED_FRACTION * cfg.reference_speed
+
+    def _flow_step(self) -> float:
+        """The flow CFL step cfl h / |v|max, |v|max at least REST_SPEED_FRACTION of the scene's
+        reference speed [s]."""
+        cfg = self.fluid.config
+        return self.cfl * cfg.h / max(math.sqrt(self._vmax2),
+                                      REST_SPEED_FRACTION * cfg.reference_speed)
 
     # ---- shared pieces ------------------------------------------------------------------------
     def _tables(self) -> FactorTables:
