@@ -95,8 +95,9 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--t-end", type=float, default=0.62,
                    help="simulated seconds per run (default: %(default)s)")
     r.add_argument("--coarse-block", type=int, default=0,
-                   help="also run sph_ros with the solves' coarse level of this block size "
-                        "(cells; 0: only the defaults)")
+                   help="also run sph_ros with the solves' coarse level of this block size in "
+                        "every step (cells; 0: only the defaults, which take it only in a "
+                        "slow liquid)")
     r.add_argument("--rounds", type=_rounds, default=None,
                    help="alternating rounds of peer and sph_ros runs per spacing, reported "
                         "each and as the median (default: 1 with --quick, else 3)")
