@@ -90,11 +90,11 @@ AIM_GROWTH = 1.1           # after a divergence solve that missed its aim the ho
                            # dt if BK's test rejected it), then may grow by this factor per step
 COARSE_BLOCK = 2           # aggregates of the solves' coarse level (solvers/coarse.py, A-DEF2
                            # deflation): squares of this many neighbour-grid cells a side (0:
-                           # none). It runs in the steps the flow does not limit (a slow or
-                           # resting liquid), where the mean tolerances let the smooth mode
-                           # through: without it a 16 000-particle tank at rest lost its whole
-                           # pressure in one density solve (docs/dfsph_speed.md); in
-                           # flow-limited steps it does not pay for its builds
+                           # none). It runs in the steps of a slow liquid (_slow), where the
+                           # mean tolerances let the smooth mode through: without it a 16 000-
+                           # particle tank at rest lost its whole pressure in one density solve
+                           # (docs/dfsph.md, "A liquid at rest"); in a flow it does not pay for
+                           # its builds (docs/dfsph_speed.md)
 COARSE_MIN_PARTICLES = 600 # below this the coarse level is skipped: in a 2 m x 0.5 m tank at
                            # dx = 0.05 m (400 particles, 10 rows) it saved 10 % of the
                            # iterations (887 against 980 in 1.2 s), less than its builds cost
@@ -257,7 +257,7 @@ class DFSPH(Solver):
         fluid = self.fluid
         P, cfg = fluid.particles, fluid.config
         horizon = self.divergence_horizon(dt)
-        coarse = self._coarse_level(dt)
+        coarse = self._coarse_level()
 
         # 2. v* = v + AV impulses + dt (a_np + a_p(warm start) + AV up to its explicit limit)
         acc = P.acc.copy()
@@ -310,7 +310,7 @@ class DFSPH(Solver):
         self._nonpressure()
         self._record(dt, horizon, dens, div, res_aim=aim)
 
-    def _coarse_level(self, dt: float):
+    def _coarse_level(self):
         """The solves' coarse level in the steps of a slow liquid (_slow), or with
         coarse_in_flow in every step; else None."""
         if self.coarse_block <= 0 or self.fluid.particles.n < COARSE_MIN_PARTICLES:
