@@ -13,6 +13,8 @@ from .passes import (cg_setup, cg_update, clamp_held, continuity_error, directio
 
 RELEASE_FRACTION = 0.1     # pressure to release is released exactly when its effect on the
                            # density exceeds this fraction of the tolerance, else clamped
+STALL = 0.99               # a restart whose residual is over this fraction of the last one's
+                           # gained nothing
 COARSE_STEP_FRACTION = 1e-8 # a (re)start of CG takes the coarse step unless its energy gain
                            # is under this fraction of r.z: a restart after convergence on the
                            # active set leaves round-off there, and the step costs an iteration;
@@ -82,7 +84,7 @@ class ConstraintSolve:
         # source's velocity reflected about the wall)
         n_all = fluid.all_pos.shape[0]
         self.q_all, self.v_all = np.empty(n_all), np.empty((n_all, 2))
-        self.emax = self.held = self.rz = self.res = self.comp = 0.0
+        self.emax = self.held = self.rz = self.res = self.comp = self.setup_res = 0.0
         self.iterations = self.neg = 0
         self.best: _Accepted | None = None
         # a coarse level (solvers/coarse.py) deflates every preconditioning; it is built when
@@ -115,14 +117,16 @@ class ConstraintSolve:
         if held > RELEASE_FRACTION * self.tolerance:
             self._release(self.q)
             rz, res, held, comp = once()
-        elif res <= self.tolerance < res + held:
-            # held pressure too small to release alone keeps the residual over the tolerance:
-            # kept, every restart would find the same state until max_iterations. It leaves
-            # the bookkeeping (its push in this step's velocities is under RELEASE_FRACTION of
-            # the tolerance)
+        elif (res <= self.tolerance < res + held and self.iterations > 0
+              and res + held >= STALL * self.setup_res):
+            # held pressure too small to release alone keeps the residual over the tolerance,
+            # and the restart gained nothing: kept, every restart would find the same state
+            # until max_iterations. It leaves the bookkeeping (its push in this step's
+            # velocities is under RELEASE_FRACTION of the tolerance)
             release_held(self.q, self.base, self.pressure)
             rz, res, held, comp = once()
         self.held = held
+        self.setup_res = res + held
         if self.coarse_built:
             self.coarse_pending = True
             if not self.coarse.same(self.active):
