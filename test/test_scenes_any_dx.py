@@ -100,13 +100,15 @@ def test_tank_at_any_dx_stays_at_rest(solver, dx):
 
 @pytest.mark.parametrize("dx", seeded_dx(47, 1, 0.03, 0.07))
 def test_dfsph_tank_with_the_per_step_test_stays_slow(dx):
-    # regression bound near 2 x the measured 0.07-0.25 m/s (dx 0.0125-0.05)
+    # regression bound near 2 x the measured 0.11-0.52 m/s (dx 0.03-0.07): the per-step test
+    # lets a velocity of tolerance x depth / dt pass, and the pressure speed of a slow liquid
+    # shortens its resting step below dt_max
     sim = Simulation.from_scene("tank", dx=dx, solver="dfsph", divergence_horizon=False)
     top = 0.0
     for _ in range(5):
         sim.advance(0.1)
         top = max(top, sim.diagnostics()["max_speed"])
-    assert top < 0.5
+    assert top < 1.0
 
 
 @pytest.mark.parametrize("name", ["dam_break", "drop", "double_dam_break"])
