@@ -352,11 +352,13 @@ class DFSPH(Solver):
         divergence_horizon the flow CFL step cfl h / |v|max, never shorter than dt, with |v|max
         at least REST_SPEED_FRACTION of the scene's reference speed sqrt(2 g H_ref), capped
         after missed aims (AIM_GROWTH). Where the flow limits the step this is dt, BK's
-        per-step test; where dt_max does (a slow or resting liquid), a per-step test lets a
-        smooth velocity of tolerance x depth / dt pass unseen."""
-        if not self.fluid.config.divergence_horizon:
-            return dt
-        return min(max(dt, self._flow_step()), self._aim * dt)
+        per-step test, also in a step cut short (advance() ending on a frame or sample
+        time); where dt_max does (a slow or resting liquid), a per-step test lets a smooth
+        velocity of tolerance x depth / dt pass unseen."""
+        flow = self._flow_step()
+        if not self.fluid.config.divergence_horizon or flow <= self.max_dt():
+            return dt                      # the flow limits the step (a shorter dt included)
+        return min(max(dt, flow), self._aim * dt)
 
     def _slow(self) -> bool:
         """The liquid is slower than SLOW_SPEED_FRACTION of the scene's reference speed: it is
