@@ -77,14 +77,14 @@ MEASURED = {
             # x1.5: the largest compression is one particle at the far wall and chaotic, 4-27 %
             # over dx 0.0497-0.0504 m (and 8-27 % with DFSPH's slow-liquid step parts off)
             'timestep: kdk x1': (0.067, 0.0001),
-            'timestep: kdk x1.5': (0.2323, 0.0),
+            'timestep: kdk x1.5': (0.1198, 0.0),
             'timestep: kdk x2': (0.2232, 0.0),
             'timestep: kdk x3': (0.2913, 0.0),
             'timestep: kdk x4': (0.4083, 0.0),
             'timestep: kdk x6': (1.0197, 0.0),
             'timestep: kdk x8': (1.0197, 0.0),
             'timestep: euler x1': (0.067, 0.0001),
-            'timestep: euler x1.5': (0.2323, 0.0),
+            'timestep: euler x1.5': (0.1198, 0.0),
             'timestep: euler x2': (0.2232, 0.0),
             'timestep: euler x3': (0.2913, 0.0),
             'timestep: euler x4': (0.4083, 0.0),
