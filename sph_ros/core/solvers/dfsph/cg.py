@@ -109,7 +109,8 @@ class ConstraintSolve:
 
     def _setup(self) -> None:
         """r.z, residual and compression of the active set of the current state; held pressure
-        of idle particles is released first unless its effect is negligible."""
+        of idle particles is released first unless its effect is negligible, and dropped from
+        the bookkeeping where it alone stalls a restart over the tolerance."""
         def once():
             return cg_setup(self.e, self.beta, self.rho, self.base, self.pressure, self.cnt,
                             self.active_min, self.cdt, self.active, self.q, self.z)

@@ -39,10 +39,10 @@ WCSPH option; DFSPH always has p >= 0.
 
 Time step: dt = min(CFL_FACTOR x cfl_number x h / |v|max (in a slow liquid the speed is at least
 sqrt(p_max / rho0)), Fluid.common_dt_limit without a speed of sound (wall-speed CFL, force
-condition on |a_np|max, viscous condition, dt_max)). Monaghan's
-viscosity sets no limit: its base is explicit only in steps where it is under a share of the
-step's stable alpha (EXPLICIT_SHARE), and the rest, or in the other steps all of it, is exact
-pair impulses (viscosity_switch.pairwise_viscosity).
+condition on |a_np|max, viscous condition, dt_max)). Monaghan's viscosity sets no limit: its
+base is explicit only in steps where it is under a share of the step's stable alpha
+(EXPLICIT_SHARE), and the rest, or in the other steps all of it, is exact pair impulses
+(viscosity_switch.pairwise_viscosity).
 
 Near-pressure is not applied (a NearPressureIgnoredWarning says so when near_pressure > 0): the
 density solve already keeps particles apart, and near-pressure's rest state conflicts with the
