@@ -79,6 +79,32 @@ def test_a_deep_fine_tank_stays_at_rest_at_the_defaults():
     assert d["max_speed"] < 0.01 * cfg.reference_speed
 
 
+def test_a_shallow_tank_rests_in_few_iterations_at_the_defaults():
+    # 22 rows at dx = 0.01 m (990 particles, 0.22 m deep), where the pressure speed's CFL sets
+    # the resting step. At the flow CFL's 0.4 h (0.6 dx / sqrt(g D)) the lattice sits near its
+    # shear threshold and the divergence solve spent 12 iterations a step holding it
+    # (docs/dfsph.md, "A liquid at rest"); the bound is 4 at every size.
+    from sph_ros.bench import gauges
+    from sph_ros.bench.throughput import tank
+    sim = tank(1000, "dfsph")
+    cfg = sim.config
+    D = sim.n * cfg.dx ** 2 / sim.container[0]
+    iterations, steps, floor = 0, 0, []
+    while sim.time < 2.0:
+        sim.step()
+        d = sim.diagnostics()
+        assert solves_converged(d, cfg)
+        iterations += d["density_iterations"] + d["divergence_iterations"]
+        steps += 1
+        if sim.time > 1.5:
+            floor.append(gauges.floor_pressure(sim.positions, sim.pressures, cfg.rest_density,
+                                               cfg.gravity, cfg.dx))
+    ratio = np.array(floor) / (cfg.rest_density * cfg.gravity * D)
+    assert np.all(np.abs(ratio - 1.0) < 0.01)          # at every step, within 1 %
+    assert iterations / steps < 4.0
+    assert d["max_speed"] < 0.01 * cfg.reference_speed
+
+
 def test_a_sparse_idle_particle_does_not_keep_its_pressure():
     # A pair of drops in the air is idle in the density solve and too sparse for the divergence
     # solve, so neither solve keeps it: pressure it held used to stay (its exact release was

@@ -37,9 +37,10 @@ in, so the next warm start is the whole pressure that acted (kept apart, the two
 against each other along the nearly force-free constant mode). clamp_negative_pressure is a
 WCSPH option; DFSPH always has p >= 0.
 
-Time step: dt = min(CFL_FACTOR x cfl_number x h / |v|max (in a slow liquid the speed is at least
-sqrt(p_max / rho0)), Fluid.common_dt_limit without a speed of sound (wall-speed CFL, force
-condition on |a_np|max, viscous condition, dt_max)). Monaghan's viscosity sets no limit: its
+Time step: dt = min(CFL_FACTOR x cfl_number x h / |v|max (in a slow liquid also
+PRESSURE_CFL_SHARE of that on the pressure speed sqrt(p_max / rho0)), Fluid.common_dt_limit
+without a speed of sound (wall-speed CFL, force condition on |a_np|max, viscous condition,
+dt_max)). Monaghan's viscosity sets no limit: its
 base is explicit only in steps where it is under a share of the step's stable alpha
 (EXPLICIT_SHARE), and the rest, or in the other steps all of it, is exact pair impulses
 (viscosity_switch.pairwise_viscosity).
@@ -101,6 +102,9 @@ COARSE_MIN_PARTICLES = 600 # below this the coarse level is skipped: in a 2 m x 
 SLOW_SPEED_FRACTION = 0.1  # below this fraction of sqrt(2 g H_ref) the liquid is slow: its step
                            # is also a CFL step on the pressure speed, and the solves take the
                            # coarse level
+PRESSURE_CFL_SHARE = 0.75  # the pressure speed's CFL step as a share of the flow CFL (0.3 h at
+                           # the default cfl_number, 0.45 dx / sqrt(g D) at a tank's floor): at
+                           # 0.4 h a 22-row tank at rest took 12 divergence iterations a step
 REST_SPEED_FRACTION = 0.01 # below this fraction of sqrt(2 g H_ref), speeds no longer tighten
                            # the divergence solve (divergence_horizon)
 EXPLICIT_SHARE = 0.25      # the base artificial viscosity is explicit in steps where it is under
@@ -245,7 +249,8 @@ class DFSPH(Solver):
             # pressure acts explicitly on the particle lattice and sets its stiffness
             P = fluid.particles
             pmax = float(P.p.max()) if P.n else 0.0
-            speed = max(speed, math.sqrt(max(pmax, 0.0) / cfg.rest_density))
+            speed = max(speed, math.sqrt(max(pmax, 0.0) / cfg.rest_density)
+                        / PRESSURE_CFL_SHARE)
         if speed > 0.0:
             dt = min(dt, self.cfl * cfg.h / speed)
         if not dt > 0.0:           # |v| overflowed to inf: no step can be taken
