@@ -131,8 +131,8 @@ def test_an_aggregate_without_active_particles_gets_no_coarse_value():
     assert s == pytest.approx(1.0 / 4.0 + 9.0 / 9.0)
 
 
-def iterations(block, steps=25):
-    sim = Simulation.from_scene("tank", dx=0.02, solver="dfsph", width=1.2, depth=1.0,
+def iterations(block, steps=25, dx=0.015, width=0.6):
+    sim = Simulation.from_scene("tank", dx=dx, solver="dfsph", width=width, depth=1.0,
                                 height=1.3)
     sim.solver.coarse_block = block
     total = 0
@@ -146,10 +146,22 @@ def iterations(block, steps=25):
 
 
 def test_the_coarse_level_cuts_the_iterations_of_a_deep_tank():
-    """50 rows: with one-level CG the tank needs several iterations per step for the smooth
+    """67 rows: with one-level CG the tank needs several iterations per step for the smooth
     error; with the coarse level (the default) about half as many or fewer, both solves
     counted; the solves still converge (warnings are errors here)."""
     with_coarse, sim = iterations(2)
     without, _ = iterations(0)
+    assert sim.solver._coarse.builds > 0
     assert with_coarse < 0.6 * without
     assert sim.diagnostics()["nonconverged_solves_total"] == 0
+
+
+def test_a_shallow_liquid_at_rest_builds_no_coarse_level():
+    """Under COARSE_MIN_ROWS rows one-level CG holds a tank at rest in fewer iterations than the
+    coarse level does (docs/dfsph.md, "A liquid at rest"), so it is not built; at 67 rows it
+    is (above)."""
+    from sph_ros.core.solvers.dfsph.solver import COARSE_MIN_ROWS
+    dx = 0.02
+    _, sim = iterations(2, steps=10, dx=dx, width=1.0)        # 50 rows
+    assert (sim.positions[:, 1].max() - sim.positions[:, 1].min()) / dx + 1 < COARSE_MIN_ROWS
+    assert sim.solver._coarse.builds == 0

@@ -52,12 +52,11 @@ def test_tank_at_rest_holds_hydrostatic_pressure_with_the_flow_horizon():
 
 
 def test_a_deep_fine_tank_stays_at_rest_at_the_defaults():
-    # 90 rows at dx = 0.01 m (16 000 particles, 0.89 m deep). Each part of a slow liquid's step
-    # is needed here (docs/dfsph.md, "A liquid at rest"): at the 5 ms step of dt_max the square
-    # lattice shears apart under the floor's pressure (floor 0.62-1.19 x rho0 g D); with one-level
-    # CG a density solve drives nearly every pressure negative and releases them (at 0.62 s);
-    # and idle particles' held pressure, too small to release yet over the tolerance with the
-    # rest, kept a solve restarting until max_iterations (at 1.24 s).
+    # 90 rows at dx = 0.01 m (16 000 particles, 0.89 m deep). Parts of a slow liquid's step
+    # needed here (docs/dfsph.md, "A liquid at rest"): at the 5 ms step of dt_max the square
+    # lattice shears apart under the floor's pressure (floor 0.62-1.19 x rho0 g D); and idle
+    # particles' held pressure, too small to release yet over the tolerance with the rest, kept
+    # a solve restarting until max_iterations.
     from sph_ros.bench import gauges
     from sph_ros.bench.throughput import tank
     sim = tank(16000, "dfsph")
@@ -77,6 +76,28 @@ def test_a_deep_fine_tank_stays_at_rest_at_the_defaults():
     assert np.all(np.abs(ratio - 1.0) < 0.01)          # at every step, within 1 %
     assert iterations / steps < 4.0
     assert d["max_speed"] < 0.01 * cfg.reference_speed
+
+
+def test_a_deep_narrow_tank_stays_at_rest_with_the_coarse_level():
+    # 100 rows at dx = 0.01 m, 50 columns (1 m deep, 0.5 m wide). One-level CG does not hold a
+    # liquid this deep: without the coarse level the floor pressure swung 0.57-1.42 x rho0 g D
+    # within 0.75 s (docs/dfsph.md, "A liquid at rest"); with it 0.13-0.58 % over 2 s.
+    from sph_ros.bench import gauges
+    sim = Simulation.from_scene("tank", dx=0.01, solver="dfsph", depth=1.0, width=0.5,
+                                height=1.3)
+    cfg = sim.config
+    assert sim.n * cfg.dx / sim.container[0] >= 100          # rows: the coarse level runs
+    D = sim.n * cfg.dx ** 2 / sim.container[0]
+    floor = []
+    while sim.time < 1.0:
+        sim.step()
+        d = sim.diagnostics()
+        assert solves_converged(d, cfg)
+        if sim.time > 0.25:
+            floor.append(gauges.floor_pressure(sim.positions, sim.pressures, cfg.rest_density,
+                                               cfg.gravity, cfg.dx))
+    ratio = np.array(floor) / (cfg.rest_density * cfg.gravity * D)
+    assert np.all(np.abs(ratio - 1.0) < 0.01)          # at every step, within 1 %
 
 
 def test_a_shallow_tank_rests_in_few_iterations_at_the_defaults():

@@ -57,9 +57,9 @@ the remaining divergence makes while the flow moves its CFL distance; T = dt whe
 limits the step. The solve counts as converged at BK's per-step level and keeps the best
 accepted iterate while it aims lower; an aim out of reach backs off (AIM_GROWTH). In the steps
 of a slow liquid (_slow) the step is also a CFL step on the pressure speed sqrt(p_max / rho0),
-without which a deep resting lattice shears apart under the floor's pressure, and both solves
-take the coarse level (solvers/coarse.py), without which the density solve's mean tolerance
-lets the smooth mode through.
+without which a deep resting lattice shears apart under the floor's pressure, and, in a liquid
+COARSE_MIN_ROWS deep or more, both solves take the coarse level (solvers/coarse.py), without
+which the density solve's mean tolerance lets the smooth mode through.
 
 Non-convergence: a solve that stops at max_iterations is counted in diagnostics()
 ("nonconverged_solves", "solver_converged") and reported as a DFSPHConvergenceWarning at most
@@ -91,14 +91,16 @@ AIM_GROWTH = 1.1           # after a divergence solve that missed its aim the ho
                            # dt if BK's test rejected it), then may grow by this factor per step
 COARSE_BLOCK = 2           # aggregates of the solves' coarse level (solvers/coarse.py, A-DEF2
                            # deflation): squares of this many neighbour-grid cells a side (0:
-                           # none). It runs in the steps of a slow liquid (_slow), where the
-                           # mean tolerances let the smooth mode through: without it a 16 000-
-                           # particle tank at rest lost its whole pressure in one density solve
-                           # (docs/dfsph.md, "A liquid at rest"); in a flow it does not pay for
-                           # its builds (docs/dfsph_speed.md)
-COARSE_MIN_PARTICLES = 600 # below this the coarse level is skipped: in a 2 m x 0.5 m tank at
-                           # dx = 0.05 m (400 particles, 10 rows) it saved 10 % of the
-                           # iterations (887 against 980 in 1.2 s), less than its builds cost
+                           # none). It runs in the steps of a slow liquid (_slow) at least
+                           # COARSE_MIN_ROWS deep, where the mean tolerances let the smooth mode
+                           # through: without it the floor pressure of a tank 100 rows deep
+                           # swung 0.57-1.42 x rho0 g D (docs/dfsph.md, "A liquid at rest"); in
+                           # a flow it does not pay for its builds (docs/dfsph_speed.md)
+COARSE_MIN_ROWS = 60       # the coarse level runs only where the liquid is at least this many
+                           # rows high (lowest to highest particle, over dx): one-level
+                           # CG's iterations grow with the rows. Tanks at rest without it, at
+                           # 22-90 rows: 0.5-1.5 iterations a step (with it 1.4-2.6); at 100
+                           # rows the floor swung 0.96-1.16, at 179 the tank blew up
 SLOW_SPEED_FRACTION = 0.1  # below this fraction of sqrt(2 g H_ref) the liquid is slow: its step
                            # is also a CFL step on the pressure speed, and the solves take the
                            # coarse level
@@ -316,11 +318,11 @@ class DFSPH(Solver):
         self._record(dt, horizon, dens, div, res_aim=aim)
 
     def _coarse_level(self):
-        """The solves' coarse level in the steps of a slow liquid (_slow), or with
-        coarse_in_flow in every step; else None."""
-        if self.coarse_block <= 0 or self.fluid.particles.n < COARSE_MIN_PARTICLES:
+        """The solves' coarse level in the steps of a slow liquid (_slow) at least
+        COARSE_MIN_ROWS deep, or with coarse_in_flow in every step; else None."""
+        if self.coarse_block <= 0:
             return None
-        if not (self.coarse_in_flow or self._slow()):
+        if not (self.coarse_in_flow or (self._slow() and self._rows() >= COARSE_MIN_ROWS)):
             return None
         self._coarse.block = self.coarse_block
         return self._coarse
@@ -364,6 +366,14 @@ class DFSPH(Solver):
         if not self.fluid.config.divergence_horizon or flow <= self.max_dt():
             return dt                      # the flow limits the step (a shorter dt included)
         return min(max(dt, flow), self._aim * dt)
+
+    def _rows(self) -> float:
+        """The liquid's height in particle rows (lowest to highest particle)."""
+        P = self.fluid.particles
+        if P.n == 0:
+            return 0.0
+        y = P.pos[:, 1]
+        return (float(y.max()) - float(y.min())) / self.fluid.config.dx + 1.0
 
     def _slow(self) -> bool:
         """The liquid is slower than SLOW_SPEED_FRACTION of the scene's reference speed: it is
