@@ -51,79 +51,52 @@ def test_tank_at_rest_holds_hydrostatic_pressure_with_the_flow_horizon():
     assert max(speeds) < 0.03 * math.sqrt(2 * g * depth)
 
 
-def test_a_deep_fine_tank_stays_at_rest_at_the_defaults():
-    # 90 rows at dx = 0.01 m (16 000 particles, 0.89 m deep). Parts of a slow liquid's step
-    # needed here (docs/dfsph.md, "A liquid at rest"): at the 5 ms step of dt_max the square
-    # lattice shears apart under the floor's pressure (floor 0.62-1.19 x rho0 g D); and idle
-    # particles' held pressure, too small to release yet over the tolerance with the rest, kept
-    # a solve restarting until max_iterations.
+def rest_run(sim, duration, sample_from):
+    """Step a tank at rest: (iterations per step, floor pressure / rho0 g D at every step after
+    sample_from, the last diagnostics); every solve must converge."""
     from sph_ros.bench import gauges
-    from sph_ros.bench.throughput import tank
-    sim = tank(16000, "dfsph")
     cfg = sim.config
     D = sim.n * cfg.dx ** 2 / sim.container[0]
     iterations, steps, floor = 0, 0, []
-    while sim.time < 1.3:
+    while sim.time < duration:
         sim.step()
         d = sim.diagnostics()
         assert solves_converged(d, cfg)
         iterations += d["density_iterations"] + d["divergence_iterations"]
         steps += 1
-        if sim.time > 0.5:
+        if sim.time > sample_from:
             floor.append(gauges.floor_pressure(sim.positions, sim.pressures, cfg.rest_density,
                                                cfg.gravity, cfg.dx))
-    ratio = np.array(floor) / (cfg.rest_density * cfg.gravity * D)
+    return iterations / steps, np.array(floor) / (cfg.rest_density * cfg.gravity * D), d
+
+
+@pytest.mark.parametrize("n, duration, sample_from", [(16000, 1.3, 0.5), (1000, 2.0, 1.5)],
+                         ids=["90-rows", "22-rows"])
+def test_a_throughput_tank_stays_at_rest_in_few_iterations(n, duration, sample_from):
+    # sph_bench throughput's tanks at dx = 0.01 m; parts of a slow liquid's step each is there
+    # for (docs/dfsph.md, "A liquid at rest"). 90 rows (16 000 particles, 0.89 m deep): at the
+    # 5 ms step of dt_max the square lattice shears apart under the floor's pressure (floor
+    # 0.62-1.19 x rho0 g D), and idle particles' held pressure, too small to release yet over
+    # the tolerance with the rest, kept a solve restarting until max_iterations. 22 rows (990
+    # particles, 0.22 m deep): at the flow CFL's 0.4 h (0.6 dx / sqrt(g D)) the resting lattice
+    # sits near its shear threshold and the divergence solve spent 12 iterations a step.
+    from sph_ros.bench.throughput import tank
+    sim = tank(n, "dfsph")
+    per_step, ratio, d = rest_run(sim, duration, sample_from)
     assert np.all(np.abs(ratio - 1.0) < 0.01)          # at every step, within 1 %
-    assert iterations / steps < 4.0
-    assert d["max_speed"] < 0.01 * cfg.reference_speed
+    assert per_step < 4.0
+    assert d["max_speed"] < 0.01 * sim.config.reference_speed
 
 
 def test_a_deep_narrow_tank_stays_at_rest_with_the_coarse_level():
     # 100 rows at dx = 0.01 m, 50 columns (1 m deep, 0.5 m wide). One-level CG does not hold a
     # liquid this deep: without the coarse level the floor pressure swung 0.57-1.42 x rho0 g D
     # within 0.75 s (docs/dfsph.md, "A liquid at rest"); with it 0.13-0.58 % over 2 s.
-    from sph_ros.bench import gauges
     sim = Simulation.from_scene("tank", dx=0.01, solver="dfsph", depth=1.0, width=0.5,
                                 height=1.3)
-    cfg = sim.config
-    assert sim.n * cfg.dx / sim.container[0] >= 100          # rows: the coarse level runs
-    D = sim.n * cfg.dx ** 2 / sim.container[0]
-    floor = []
-    while sim.time < 1.0:
-        sim.step()
-        d = sim.diagnostics()
-        assert solves_converged(d, cfg)
-        if sim.time > 0.25:
-            floor.append(gauges.floor_pressure(sim.positions, sim.pressures, cfg.rest_density,
-                                               cfg.gravity, cfg.dx))
-    ratio = np.array(floor) / (cfg.rest_density * cfg.gravity * D)
+    assert sim.n * sim.config.dx / sim.container[0] >= 100   # rows: the coarse level runs
+    _, ratio, _ = rest_run(sim, 1.0, 0.25)
     assert np.all(np.abs(ratio - 1.0) < 0.01)          # at every step, within 1 %
-
-
-def test_a_shallow_tank_rests_in_few_iterations_at_the_defaults():
-    # 22 rows at dx = 0.01 m (990 particles, 0.22 m deep), where the pressure speed's CFL sets
-    # the resting step. At the flow CFL's 0.4 h (0.6 dx / sqrt(g D)) the lattice sits near its
-    # shear threshold and the divergence solve spent 12 iterations a step holding it
-    # (docs/dfsph.md, "A liquid at rest"); the issue's bound is 4 at every size.
-    from sph_ros.bench import gauges
-    from sph_ros.bench.throughput import tank
-    sim = tank(1000, "dfsph")
-    cfg = sim.config
-    D = sim.n * cfg.dx ** 2 / sim.container[0]
-    iterations, steps, floor = 0, 0, []
-    while sim.time < 2.0:
-        sim.step()
-        d = sim.diagnostics()
-        assert solves_converged(d, cfg)
-        iterations += d["density_iterations"] + d["divergence_iterations"]
-        steps += 1
-        if sim.time > 1.5:
-            floor.append(gauges.floor_pressure(sim.positions, sim.pressures, cfg.rest_density,
-                                               cfg.gravity, cfg.dx))
-    ratio = np.array(floor) / (cfg.rest_density * cfg.gravity * D)
-    assert np.all(np.abs(ratio - 1.0) < 0.01)          # at every step, within 1 %
-    assert iterations / steps < 4.0
-    assert d["max_speed"] < 0.01 * cfg.reference_speed
 
 
 def test_a_sparse_idle_particle_does_not_keep_its_pressure():
