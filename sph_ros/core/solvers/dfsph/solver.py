@@ -40,10 +40,9 @@ WCSPH option; DFSPH always has p >= 0.
 Time step: dt = min(CFL_FACTOR x cfl_number x h / |v|max (in a slow liquid also
 PRESSURE_CFL_SHARE of that on the pressure speed sqrt(p_max / rho0)), Fluid.common_dt_limit
 without a speed of sound (wall-speed CFL, force condition on |a_np|max, viscous condition,
-dt_max)). Monaghan's viscosity sets no limit: its
-base is explicit only in steps where it is under a share of the step's stable alpha
-(EXPLICIT_SHARE), and the rest, or in the other steps all of it, is exact pair impulses
-(viscosity_switch.pairwise_viscosity).
+dt_max)). Monaghan's viscosity sets no limit: its base is explicit only in steps where it is
+under a share of the step's stable alpha (EXPLICIT_SHARE), and the rest, or in the other steps
+all of it, is exact pair impulses (viscosity_switch.pairwise_viscosity).
 
 Near-pressure is not applied (a NearPressureIgnoredWarning says so when near_pressure > 0): the
 density solve already keeps particles apart, and near-pressure's rest state conflicts with the
@@ -58,7 +57,7 @@ limits the step. The solve counts as converged at BK's per-step level and keeps 
 accepted iterate while it aims lower; an aim out of reach backs off (AIM_GROWTH). In the steps
 of a slow liquid (_slow) the step is also a CFL step on the pressure speed sqrt(p_max / rho0),
 without which a deep resting lattice shears apart under the floor's pressure, and, in a liquid
-COARSE_MIN_ROWS deep or more, both solves take the coarse level (solvers/coarse.py), without
+COARSE_MIN_ROWS high or more, both solves take the coarse level (solvers/coarse.py), without
 which the density solve's mean tolerance lets the smooth mode through.
 
 Non-convergence: a solve that stops at max_iterations is counted in diagnostics()
@@ -92,7 +91,7 @@ AIM_GROWTH = 1.1           # after a divergence solve that missed its aim the ho
 COARSE_BLOCK = 2           # aggregates of the solves' coarse level (solvers/coarse.py, A-DEF2
                            # deflation): squares of this many neighbour-grid cells a side (0:
                            # none). It runs in the steps of a slow liquid (_slow) at least
-                           # COARSE_MIN_ROWS deep, where the mean tolerances let the smooth mode
+                           # COARSE_MIN_ROWS high, where the mean tolerances let the smooth mode
                            # through: without it the floor pressure of a tank 100 rows deep
                            # swung 0.57-1.42 x rho0 g D (docs/dfsph.md, "A liquid at rest"); in
                            # a flow it does not pay for its builds (docs/dfsph_speed.md)
@@ -103,7 +102,7 @@ COARSE_MIN_ROWS = 60       # the coarse level runs only where the liquid is at l
                            # rows the floor swung 0.96-1.16, at 179 the tank blew up
 SLOW_SPEED_FRACTION = 0.1  # below this fraction of sqrt(2 g H_ref) the liquid is slow: its step
                            # is also a CFL step on the pressure speed, and the solves take the
-                           # coarse level
+                           # coarse level where it is COARSE_MIN_ROWS high
 PRESSURE_CFL_SHARE = 0.75  # the pressure speed's CFL step as a share of the flow CFL (0.3 h at
                            # the default cfl_number, 0.45 dx / sqrt(g D) at a tank's floor): at
                            # 0.4 h a 22-row tank at rest took 12 divergence iterations a step
@@ -319,7 +318,7 @@ class DFSPH(Solver):
 
     def _coarse_level(self):
         """The solves' coarse level in the steps of a slow liquid (_slow) at least
-        COARSE_MIN_ROWS deep, or with coarse_in_flow in every step; else None."""
+        COARSE_MIN_ROWS high, or with coarse_in_flow in every step; else None."""
         if self.coarse_block <= 0:
             return None
         if not (self.coarse_in_flow or (self._slow() and self._rows() >= COARSE_MIN_ROWS)):
