@@ -55,3 +55,9 @@ def pass_threads(n: int) -> int:
 # so the memory-bound per-particle loops stay serial.
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 JIT = dict(cache=True, fastmath=FASTMATH)
+
+# The solves' pair loops (a neighbour's value gathered, times a stored gradient, summed):
+# without 'reassoc' LLVM keeps each sum a scalar chain instead of vectorising it with AVX
+# gathers, which on the development VM's Xeon ran 1.55x slower (docs/dfsph_speed.md). The
+# kernel-evaluating passes keep JIT: their arithmetic vectorises and pays.
+JIT_GATHER = dict(cache=True, fastmath=FASTMATH - {"reassoc"})

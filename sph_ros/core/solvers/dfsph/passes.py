@@ -51,7 +51,7 @@ import numpy as np
 from numba import njit, prange
 
 from ...kernels import kernel_dw_r, kernel_w, specialise
-from ...numba_config import JIT
+from ...numba_config import JIT, JIT_GATHER
 
 
 def _dfsph_factor(kid):
@@ -95,13 +95,14 @@ def _dfsph_factor(kid):
 dfsph_factor = specialise(_dfsph_factor)
 
 
-@njit(parallel=True, **JIT)
+@njit(parallel=True, **JIT_GATHER)
 def continuity_error(v, n, rho, nbr, count, grad, c, rho0, with_density, e):
     """e_i = (rho_i - rho0 if with_density) + c sum_j (v_i - v_j) . g_ij, with v the fluid and
     image velocities (walls.image_velocities): c = dt m_rho gives the predicted compression,
     c = m_rho the compression rate, c = -dt m_rho on a velocity change its effect A q.
-    The pair loops here index fluid + image arrays directly, so they have no branch and
-    vectorise, which reflecting image velocities inside the loop would prevent."""
+    The pair loops here index fluid + image arrays directly, so they have no branch, which
+    reflecting image velocities inside the loop would add. Compiled without 'reassoc', as
+    push: a scalar sum beats gathered vectors (numba_config.JIT_GATHER).
     for i in prange(n):
         vxi = v[i, 0]
         vyi = v[i, 1]
@@ -112,7 +113,7 @@ def continuity_error(v, n, rho, nbr, count, grad, c, rho0, with_density, e):
         e[i] = c * s + (rho[i] - rho0 if with_density else 0.0)
 
 
-@njit(parallel=True, **JIT)
+@njit(parallel=True, **JIT_GATHER)
 def push(q, n, nbr, count, grad, scale, out, accumulate):
     """out_i (+)= scale sum_j (q_i + q_j) g_ij, q over fluid and images (with_images): the
     velocity change -dt m sum_j (q_i + q_j) g_ij of a stiffness field (scale = -dt m)."""
