@@ -25,7 +25,7 @@ COARSE_STEP_FRACTION = 1e-8 # a (re)start of CG takes the coarse step unless its
 @dataclass(frozen=True)
 class FactorTables:
     """The DFSPH factor pass's output at the current positions (solver.py)."""
-    grad: np.ndarray        # (n, max neighbours, 2) pair gradients g_ij
+    grad: np.ndarray        # (n, longest neighbour row, 2) pair gradients g_ij, float32
     beta: np.ndarray        # (n,) DFSPH factor
     rho_c: np.ndarray       # (n,) the constraint's density
     m_rho: float            # the density sum's particle mass

@@ -178,7 +178,12 @@ class DFSPH(Solver):
         super().__init__(fluid)
         self._vmax2 = 0.0
         self._amax2 = 0.0            # max |a_np|^2 of the current state
-        self._grad = np.zeros((0, 0, 2))
+        # the pair gradients in float32, a row as wide as the longest neighbour row: the
+        # table is what the solves' pair loops stream, and at 20 000 particles the float64
+        # table at the list's width (48) ran 1.4x slower (docs/dfsph_speed.md); the sums
+        # stay float64, and g_ji = -g_ij survives the rounding exactly
+        self._grad = np.zeros((0, 0, 2), dtype=np.float32)
+        self._grad_buf = np.zeros(0, dtype=np.float32)
         self._beta = np.zeros(0)
         self._hot = np.zeros(0, dtype=np.uint8)   # particles the viscosity sweep starts from
         self._rho_c = _EMPTY
@@ -424,9 +429,11 @@ class DFSPH(Solver):
         fluid = self.fluid
         cfg, P = fluid.config, fluid.particles
         fluid.compute_density()
-        nbr = fluid.grid.nbr
-        if self._grad.shape[:2] != nbr.shape:
-            self._grad = np.empty((nbr.shape[0], nbr.shape[1], 2))
+        nbr, count = fluid.grid.nbr, fluid.grid.count
+        width = int(count.max()) if P.n else 0
+        if self._grad_buf.size < nbr.size * 2:
+            self._grad_buf = np.empty(nbr.size * 2, dtype=np.float32)
+        self._grad = self._grad_buf[:P.n * width * 2].reshape(P.n, width, 2)
         if self._beta.shape[0] != P.n:
             self._beta = np.empty(P.n)
             self._rho_c = np.empty(P.n) if self._own_density else _EMPTY
