@@ -102,7 +102,7 @@ def continuity_error(v, n, rho, nbr, count, grad, c, rho0, with_density, e):
     c = m_rho the compression rate, c = -dt m_rho on a velocity change its effect A q.
     The pair loops here index fluid + image arrays directly, so they have no branch, which
     reflecting image velocities inside the loop would add. Compiled without 'reassoc', as
-    push: a scalar sum beats gathered vectors (numba_config.JIT_GATHER).
+    push: a scalar sum beats gathered vectors (numba_config.JIT_GATHER)."""
     for i in prange(n):
         vxi = v[i, 0]
         vyi = v[i, 1]
