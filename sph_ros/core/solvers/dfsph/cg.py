@@ -8,8 +8,8 @@ from typing import NamedTuple
 import numpy as np
 
 from ...walls import image_velocities
-from .passes import (cg_setup, cg_update, clamp_held, continuity_error, direction, dot, push,
-                     release_held, release_negative, with_images)
+from .passes import (apply_matrix, cg_setup, cg_update, clamp_held, continuity_error, direction,
+                     push, release_held, release_negative, with_images)
 
 RELEASE_FRACTION = 0.1     # pressure to release is released exactly when its effect on the
                            # density exceeds this fraction of the tolerance, else clamped
@@ -174,15 +174,12 @@ class ConstraintSolve:
     def _iterate(self, p, dp=None) -> float | None:
         """One CG iteration along p (dp: its velocity change, if known); the next beta, or None
         where p is no descent direction."""
-        n = self.n
-        if dp is None:
-            with_images(p, n, self.src, self.q_all)
-            push(self.q_all, n, self.nbr, self.cnt, self.grad, self.kick_scale, self.dv, False)
+        with_push = dp is None
+        if with_push:
             dp = self.dv
-        image_velocities(dp, n, self.src, self.code, 0.0, 0.0, self.v_all)  # a difference
-        continuity_error(self.v_all, n, self.rho, self.nbr, self.cnt, self.grad, -self.cm, 0.0,
-                         False, self.Ap)
-        pap = dot(p, self.Ap)
+        pap = apply_matrix(p, dp, with_push, self.n, self.src, self.code, self.nbr, self.cnt,
+                           self.grad, self.kick_scale, self.cm, self.rho, self.q_all, self.v_all,
+                           self.Ap)
         if not pap > 0.0:
             return None
         rz_old = self.rz

@@ -52,6 +52,7 @@ from numba import njit, prange
 
 from ...kernels import kernel_dw_r, kernel_w, specialise
 from ...numba_config import JIT, JIT_GATHER
+from ...walls import image_velocities
 
 
 def _dfsph_factor(kid):
@@ -160,10 +161,27 @@ def direction(z, b, p_old, p):
         p[i] = z[i] + b * p_old[i]
 
 
+@njit(**JIT)
+def apply_matrix(p, dv, with_push, n, src, code, nbr, count, grad, scale, c, rho, q_all, v_all,
+                 Ap):
+    """A p of a stiffness direction p in one call (a CG iteration's passes without the Python
+    between them): dv = its velocity change, the push of p and its images (with_push False:
+    dv holds it already), then Ap = -c sum_j (dv_i - dv_j) . g_ij with the images' dv
+    reflected about fixed walls (a velocity difference). Returns p . Ap."""
+    if with_push:
+        with_images(p, n, src, q_all)
+        push(q_all, n, nbr, count, grad, scale, dv, False)
+    image_velocities(dv, n, src, code, 0.0, 0.0, v_all)
+    continuity_error(v_all, n, rho, nbr, count, grad, -c, 0.0, False, Ap)
+    return dot(p, Ap)
+
+
 # The solves' sums over particles are taken in fixed chunks of CHUNK particles, summed in chunk
-# order: the same rounding on any number of threads and however a threading layer splits the
-# loop, so a DFSPH run is reproducible on several threads (an iterative solve amplifies a
-# difference in the last bit of a sum into another path).
+# order: the same rounding however a loop is split, so a DFSPH run is reproducible on any
+# number of threads (an iterative solve amplifies a difference in the last bit of a sum into
+# another path). The per-particle CG loops below run serial: memory-bound, they gained nothing
+# from a second thread (5 000-64 000 particles), and in a solve, right after a pair pass, a
+# parallel loop waits for the other core's caches (docs/dfsph_speed.md).
 CHUNK = 256
 
 
@@ -182,7 +200,7 @@ def _column_sums(part):
     return t
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def cg_setup(e, beta, rho, P_base, P, count, min_neighbours, cdt, active, q_release, z):
     """The active set, the preconditioned residual z = beta e / (c dt) on it, and
     q_release_i = -held_i / rho_i^2 for particles that hold pressure (held = P_base + P) but
@@ -195,7 +213,7 @@ def cg_setup(e, beta, rho, P_base, P, count, min_neighbours, cdt, active, q_rele
     base = P_base.shape[0] > 0
     n = count.shape[0]
     part = np.zeros((_chunks(n), 4))
-    for c in prange(part.shape[0]):
+    for c in range(part.shape[0]):
         rz = 0.0
         res = 0.0
         held_res = 0.0
@@ -228,7 +246,7 @@ def cg_setup(e, beta, rho, P_base, P, count, min_neighbours, cdt, active, q_rele
     return t[0], t[1], t[2], t[3]
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def cg_update(alpha, p, dv, Ap, e, vel, rho, P_base, P, active, beta, count, min_neighbours,
               cdt, z):
     """One CG step of length alpha along p: v += alpha dv, P += rho^2 alpha p (the pressure
@@ -238,7 +256,7 @@ def cg_update(alpha, p, dv, Ap, e, vel, rho, P_base, P, active, beta, count, min
     base = P_base.shape[0] > 0
     n = count.shape[0]
     part = np.zeros((_chunks(n), 6))
-    for c in prange(part.shape[0]):
+    for c in range(part.shape[0]):
         rz = 0.0
         res_a = 0.0
         res_i = 0.0
@@ -275,7 +293,7 @@ def cg_update(alpha, p, dv, Ap, e, vel, rho, P_base, P, active, beta, count, min
     return t[0], t[1], t[2], t[3], int(t[4]), emax
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def release_negative(rho, beta, P_base, P, active, cdt, q):
     """q_i = -held_i / rho_i^2 (> 0) for active particles whose held pressure went negative
     (applying it brings the pressure back to zero), else 0. Returns the sum of the changes of
@@ -283,7 +301,7 @@ def release_negative(rho, beta, P_base, P, active, cdt, q):
     base = P_base.shape[0] > 0
     n = active.shape[0]
     part = np.zeros((_chunks(n), 1))
-    for c in prange(part.shape[0]):
+    for c in range(part.shape[0]):
         u = 0.0
         for i in range(c * CHUNK, min(n, (c + 1) * CHUNK)):
             held = (P_base[i] if base else 0.0) + P[i]
@@ -296,25 +314,25 @@ def release_negative(rho, beta, P_base, P, active, cdt, q):
     return _column_sums(part)[0]
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def release_held(q, P_base, P):
     """After a release q was pushed (q_i = -held_i / rho_i^2 where pressure is released, else
     0): the held pressure P_base + P of the released particles becomes exactly 0."""
     if P_base.shape[0] > 0:
-        for i in prange(P.shape[0]):
+        for i in range(P.shape[0]):
             if q[i] != 0.0:
                 P[i] = -P_base[i]
     else:
-        for i in prange(P.shape[0]):
+        for i in range(P.shape[0]):
             if q[i] != 0.0:
                 P[i] = 0.0
 
 
-@njit(parallel=True, **JIT)
+@njit(**JIT)
 def clamp_held(P_base, P):
     """P_base + P >= 0 in the bookkeeping only (the tension of this step stays in the velocity)."""
     base = P_base.shape[0] > 0
-    for i in prange(P.shape[0]):
+    for i in range(P.shape[0]):
         b = P_base[i] if base else 0.0
         if b + P[i] < 0.0:
             P[i] = -b
