@@ -7,7 +7,7 @@ import pytest
 from sph_ros.core.simulation import Simulation
 from sph_ros.core.solvers.coarse import (CoarseLevel, band_cholesky, band_solve, coarse_step)
 from sph_ros.core.solvers.dfsph.cg import ConstraintSolve
-from sph_ros.core.solvers.dfsph.passes import continuity_error, push, with_images
+from sph_ros.core.solvers.dfsph.passes import apply_matrix, continuity_error, push, with_images
 from sph_ros.core.walls import image_velocities
 
 
@@ -26,19 +26,44 @@ def divergence_solve_of_a_tank():
     return f, cs
 
 
-def operator_columns(f, cs, Z):
-    """A Z column by column, as the solves apply A: push, images, continuity."""
+def apply(f, cs, p):
+    """(A p, its velocity change dv, p . A p) as the solves apply A (apply_matrix)."""
     n = cs.n
-    AZ = np.empty_like(Z)
-    dv = np.empty((n, 2))
+    Ap, dv = np.empty(n), np.empty((n, 2))
     q_all, v_all = np.empty(f.all_pos.shape[0]), np.empty((f.all_pos.shape[0], 2))
-    for a in range(Z.shape[1]):
-        with_images(Z[:, a].copy(), n, cs.src, q_all)
-        push(q_all, n, cs.nbr, cs.cnt, cs.grad, cs.kick_scale, dv, False)
-        image_velocities(dv, n, cs.src, cs.code, 0.0, 0.0, v_all)
-        continuity_error(v_all, n, cs.rho, cs.nbr, cs.cnt, cs.grad, -cs.cm, 0.0, False,
-                         AZ[:, a])
-    return AZ
+    pap = apply_matrix(np.ascontiguousarray(p), dv, True, n, cs.src, cs.code, cs.nbr, cs.cnt,
+                       cs.grad, cs.kick_scale, cs.cm, cs.rho, q_all, v_all, Ap)
+    return Ap, dv, pap
+
+
+def operator_columns(f, cs, Z):
+    """A Z column by column, as the solves apply A."""
+    return np.stack([apply(f, cs, Z[:, a])[0] for a in range(Z.shape[1])], axis=1)
+
+
+def test_the_solves_matrix_is_the_kinetic_energy_of_its_push():
+    """A is a Gram matrix: p . A p = (c m_rho / (dt m)) sum_i |dv_i|^2 over the fluid, the
+    work of a stiffness field equals the kinetic energy its push gives (images reflected
+    about the walls: the continuity pass is the push's adjoint), so A is symmetric and
+    positive. Checked on random fields of a tank with wall images, against the passes
+    composed one by one (with_images, push, image_velocities, continuity_error)."""
+    f, cs = divergence_solve_of_a_tank()
+    assert f.ghosts.src.shape[0] > 0
+    rng = np.random.default_rng(7)
+    p, q = rng.random(cs.n), rng.standard_normal(cs.n)
+    Ap, dv, pap = apply(f, cs, p)
+    Aq, _, _ = apply(f, cs, q)
+    energy = -cs.cm / cs.kick_scale * np.sum(dv * dv)
+    assert pap > 0.0 and abs(pap - energy) < 1e-10 * energy
+    assert abs(pap - p @ Ap) < 1e-12 * abs(pap)
+    assert abs(q @ Ap - p @ Aq) < 1e-10 * np.sqrt(pap * (q @ Aq))
+    q_all, v_all, dv1, Ap1 = (np.empty(f.all_pos.shape[0]), np.empty((f.all_pos.shape[0], 2)),
+                              np.empty((cs.n, 2)), np.empty(cs.n))
+    with_images(p, cs.n, cs.src, q_all)
+    push(q_all, cs.n, cs.nbr, cs.cnt, cs.grad, cs.kick_scale, dv1, False)
+    image_velocities(dv1, cs.n, cs.src, cs.code, 0.0, 0.0, v_all)
+    continuity_error(v_all, cs.n, cs.rho, cs.nbr, cs.cnt, cs.grad, -cs.cm, 0.0, False, Ap1)
+    assert np.array_equal(dv1, dv) and np.array_equal(Ap1, Ap)
 
 
 def test_coarse_matrix_is_the_galerkin_product_of_the_solves_operator():

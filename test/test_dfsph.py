@@ -155,15 +155,17 @@ def test_dam_break_density_error_dt_and_front():
     assert inside(sim) and np.all(np.isfinite(sim.velocities))
 
 
-def test_fine_dam_break_collapse_converges_every_step():
+@pytest.mark.parametrize("dx", [0.01, 0.0102])
+def test_fine_dam_break_collapse_converges_every_step(dx):
     # 20 000 particles collapsing: where a particle stays compressed beyond the solve's
     # per-particle cap while the mean has converged, CG goes on for it; it must not let the
     # rest of the active set's pressures go negative meanwhile (projected only at
-    # max_iterations, thousands of them undid the solve: mean error 13x the tolerance at
-    # t = 0.217 s). Every step of the first 0.25 s converges.
-    sim = Simulation.from_scene("dam_break", dx=0.01, solver="dfsph")
+    # max_iterations, thousands of them undo the solve: mean error 11x and 19x the tolerance
+    # at t = 0.31 and 0.24 s at these spacings; when it happens is chaotic, so two spacings).
+    # Every step of the first 0.4 s converges.
+    sim = Simulation.from_scene("dam_break", dx=dx, solver="dfsph")
     cfg = sim.config
-    while sim.time < 0.25:
+    while sim.time < 0.4:
         sim.step()
         d = sim.diagnostics()
         assert solves_converged(d, cfg), (sim.steps, sim.time)
