@@ -18,7 +18,8 @@ def test_core_and_sph_run_import_neither_rclpy_nor_rerun():
 def test_sph_run_runs_a_scene_and_writes_json(tmp_path):
     out_json = tmp_path / "run.json"
     out = subprocess.run([sys.executable, "-m", "sph_ros.cli.run", "--scene", "tank", "--dx", "0.1",
-                          "--duration", "0.05", "--json", str(out_json), "--quiet"], cwd=ROOT,
+                          "--duration", "0.05", "--warm-up", "0.05", "--json", str(out_json),
+                          "--quiet"], cwd=ROOT,
                          capture_output=True, text=True, env={**os.environ, "PYTHONPATH": ROOT},
                          timeout=300)
     assert out.returncode == 0, out.stderr

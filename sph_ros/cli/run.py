@@ -65,6 +65,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=non_negative, default=1.0, help="simulated seconds")
     p.add_argument("--frame", type=positive, default=1 / 60,
                    help="simulated seconds between diagnostics/recorded frames")
+    p.add_argument("--warm-up", type=non_negative, default=0.0, metavar="SECONDS",
+                   help="simulated seconds of a throw-away copy run before the timed run (at "
+                        "least one frame): numba loads each compiled pass from its cache on "
+                        "first use, so a path first taken later (an impact) costs up to a "
+                        "second once; a warm-up as long as the run keeps that out of the timing")
     p.add_argument("--set", dest="overrides", action="append", type=parse_assignment, default=[],
                    metavar="NAME=VALUE", help="any SimConfig field or scene parameter")
     p.add_argument("--json", metavar="FILE", type=writable_file, help="write the diagnostics of every frame as JSON")
@@ -85,8 +90,8 @@ def main(argv=None) -> int:
     try:
         t0 = time.perf_counter()
         sim = Simulation.from_scene(args.scene, **kwargs)   # compiles or loads the numba cache
-        try:   # one throw-away frame: the remaining kernels compile here, not in the timing
-            copy.deepcopy(sim).advance(args.frame)
+        try:   # a throw-away run: the remaining kernels compile or load here, not in the timing
+            copy.deepcopy(sim).advance(max(args.frame, args.warm_up))
         except SimulationDiverged:
             pass
         build_s = time.perf_counter() - t0
