@@ -190,3 +190,16 @@ def test_a_shallow_liquid_at_rest_builds_no_coarse_level():
     _, sim = iterations(2, steps=10, dx=dx, width=1.0)        # 50 rows
     assert (sim.positions[:, 1].max() - sim.positions[:, 1].min()) / dx + 1 < COARSE_MIN_ROWS
     assert sim.solver._coarse.builds == 0
+
+
+def test_a_coarse_block_under_two_cells_is_refused_by_name():
+    """coarse_push keeps a row of W in four register slots, which holds for aggregates at least
+    two cells (2R) wide; a narrower block is refused, naming the block and its range."""
+    with pytest.raises(ValueError, match=r"coarse block = 1: .*block >= 2"):
+        CoarseLevel(1)
+    sim = Simulation.from_scene("tank", dx=0.015, solver="dfsph", width=0.6, depth=1.0,
+                                height=1.3)
+    sim.solver.coarse_block = 1
+    with pytest.raises(ValueError, match="coarse block = 1"):
+        for _ in range(5):
+            sim.step()

@@ -19,9 +19,9 @@ is what becomes the next warm start's pressure error.
 Both pieces need no pass over A Z. The solves' operator is a Gram matrix, A = kappa B^T B with
 (B q)_i = sum_j (q_i + q_j) g_ij over fluid i (an image j has its source's q; the continuity
 pass with image velocities reflected is exactly B^T), kappa = c dt m_rho m. With W = B Z (one
-pass over the pairs, rows of at most 4 aggregates at block 2):
+pass over the pairs, rows of at most 4 aggregates at block >= 2):
 - E = kappa W^T W, the exact Galerkin matrix (test/test_coarse.py), banded when the aggregates
-  are numbered along the shorter side (half-band 2 x that side + 2), factorised by a banded
+  are numbered along the shorter side (half-band: that side + 1), factorised by a banded
   Cholesky;
 - the coarse step's velocity change is -dt m W E^-1 Z^T r (no push pass);
 - (AZ)^T z = kappa W^T B z, and B z is the push the next direction needs anyway.
@@ -39,7 +39,8 @@ from numba import njit, prange
 
 from ..numba_config import JIT
 
-MAX_LOCAL = 32     # aggregates one particle's w can touch (9 for block >= 1; headroom)
+SLOTS = 4          # aggregates one particle's row of W can touch (block >= 2)
+MATRIX_PARTS = 4   # particle ranges of coarse_matrix, each summed into its own partial E
 
 
 @njit(**JIT)
@@ -65,7 +66,9 @@ def aggregate_map(pos, n, size, agg):
         cy = min(int((pos[i, 1] - ymin) * inv), ny - 1)
         agg[i] = cy * nx + cx if by_rows else cx * ny + cy
     fast = nx if by_rows else ny
-    return nx * ny, min(2 * fast + 2, nx * ny - 1)
+    # a row of W touches a 2 x 2 square of aggregates (block >= 2, coarse_push), so E couples
+    # aggregates at most one apart along each axis: offsets up to fast + 1
+    return nx * ny, min(fast + 1, nx * ny - 1)
 
 
 @njit(**JIT)
@@ -119,68 +122,101 @@ def band_solve(L, b):
         b[i] = t / L[i, 0]
 
 
+@njit(**JIT)
+def active_aggregates(agg, mask, n, src, out):
+    """out[j] = the aggregate of fluid particle j if it is in the active set, else -1; an
+    image (j >= n) takes its source's. One gather per pair in coarse_push instead of three."""
+    for i in range(n):
+        out[i] = agg[i] if mask[i] else -1
+    for g in range(src.shape[0]):
+        out[n + g] = out[src[g]]
+
+
 @njit(parallel=True, **JIT)
-def coarse_push(n, nbr, count, grad, src, agg, mask, wid, wval, wcnt):
-    """W = B Z row by row: W_ia = sum_j (z_a,i + z_a,j) g_ij over fluid i (z_a: the masked
-    particles of aggregate a; an image j counts as its source), the velocity change per unit
-    stiffness on aggregate a (up to the factor -dt m of the push). Returns the entries that
-    did not fit (0 when the rows are wide enough)."""
-    cap = wid.shape[1]
+def coarse_push(n, nbr, count, grad, agg_all, wid, wval, wcnt):
+    """W = B Z row by row: W_ia = sum_j (z_a,i + z_a,j) g_ij over fluid i (z_a: the active
+    particles of aggregate a, agg_all from active_aggregates), the velocity change per unit
+    stiffness on aggregate a (up to the factor -dt m of the push). A row touches at most
+    SLOTS aggregates (block >= 2: a neighbour lies within R of i along each axis, and an
+    aggregate is at least 2R wide); the sums stay in registers. Returns the entries that did
+    not fit (0)."""
     over = 0
     for i in prange(n):
-        m = 0
-        if mask[i]:
-            sx = 0.0
-            sy = 0.0
-            for k in range(count[i]):
-                sx += grad[i, k, 0]
-                sy += grad[i, k, 1]
-            wid[i, 0] = agg[i]
-            wval[i, 0, 0] = sx
-            wval[i, 0, 1] = sy
-            m = 1
+        a0 = agg_all[i]
+        a1 = a2 = a3 = -1
+        m = 1 if a0 >= 0 else 0
+        x0 = y0 = x1 = y1 = x2 = y2 = x3 = y3 = 0.0
+        sx = 0.0
+        sy = 0.0
         for k in range(count[i]):
-            j = nbr[i, k]
-            s = j if j < n else src[j - n]
-            if not mask[s]:
+            gx = grad[i, k, 0]
+            gy = grad[i, k, 1]
+            sx += gx
+            sy += gy
+            a = agg_all[nbr[i, k]]
+            if a < 0:
                 continue
-            a = agg[s]
-            u = 0
-            while u < m and wid[i, u] != a:
-                u += 1
-            if u == m:
-                if m == cap:
-                    over += 1
-                    continue
-                wid[i, m] = a
-                wval[i, m, 0] = 0.0
-                wval[i, m, 1] = 0.0
-                m += 1
-            wval[i, u, 0] += grad[i, k, 0]
-            wval[i, u, 1] += grad[i, k, 1]
+            if a == a0:
+                x0 += gx
+                y0 += gy
+            elif a == a1:
+                x1 += gx
+                y1 += gy
+            elif a == a2:
+                x2 += gx
+                y2 += gy
+            elif a == a3:
+                x3 += gx
+                y3 += gy
+            elif m == 0:
+                a0, x0, y0, m = a, gx, gy, 1
+            elif m == 1:
+                a1, x1, y1, m = a, gx, gy, 2
+            elif m == 2:
+                a2, x2, y2, m = a, gx, gy, 3
+            elif m == 3:
+                a3, x3, y3, m = a, gx, gy, 4
+            else:
+                over += 1
+        if agg_all[i] >= 0:          # the own term z_a,i sum_j g_ij
+            x0 += sx
+            y0 += sy
+        wid[i, 0], wid[i, 1], wid[i, 2], wid[i, 3] = a0, a1, a2, a3
+        wval[i, 0, 0], wval[i, 0, 1], wval[i, 1, 0], wval[i, 1, 1] = x0, y0, x1, y1
+        wval[i, 2, 0], wval[i, 2, 1], wval[i, 3, 0], wval[i, 3, 1] = x2, y2, x3, y3
         wcnt[i] = m
     return over
 
 
-@njit(**JIT)
-def coarse_matrix(n, wid, wval, wcnt, kappa, E):
+@njit(parallel=True, **JIT)
+def coarse_matrix(n, wid, wval, wcnt, kappa, parts, E):
     """E = kappa W^T W (banded lower storage, E[a, k] = E_{a, a-k}), which is Z^T A Z: A is the
     Gram matrix kappa B^T B over the fluid rows, the images included exactly (an image's
     velocity change is its source's reflected, and the continuity pass is the adjoint of the
-    push). Returns the entries outside the band (0)."""
-    E[:, :] = 0.0
+    push). The particles are summed in parts.shape[0] fixed ranges, one partial E each, added
+    in order: the same E on any number of threads. Returns the entries outside the band (0)."""
     hb = E.shape[1] - 1
+    n_parts = parts.shape[0]
+    size = (n + n_parts - 1) // n_parts
     out = 0
-    for i in range(n):
-        for u in range(wcnt[i]):
-            a = wid[i, u]
-            for v in range(wcnt[i]):
-                d = a - wid[i, v]
-                if 0 <= d <= hb:
-                    E[a, d] += kappa * (wval[i, u, 0] * wval[i, v, 0]
-                                        + wval[i, u, 1] * wval[i, v, 1])
-                elif d > hb:
-                    out += 1
+    for c in prange(n_parts):
+        Ec = parts[c]
+        Ec[:, :] = 0.0
+        for i in range(c * size, min(n, (c + 1) * size)):
+            for u in range(wcnt[i]):
+                a = wid[i, u]
+                for v in range(wcnt[i]):
+                    d = a - wid[i, v]
+                    if 0 <= d <= hb:
+                        Ec[a, d] += wval[i, u, 0] * wval[i, v, 0] + wval[i, u, 1] * wval[i, v, 1]
+                    elif d > hb:
+                        out += 1
+    for a in prange(E.shape[0]):
+        for k in range(hb + 1):
+            t = 0.0
+            for c in range(n_parts):
+                t += parts[c, a, k]
+            E[a, k] = kappa * t
     return out
 
 
@@ -250,29 +286,41 @@ class CoarseLevel:
 
     def __init__(self, block: int):
         self.block = int(block)
+        self._check_block()
         self.agg = np.zeros(0, dtype=np.int64)
         self.mask = np.zeros(0, dtype=np.int8)
         self.L = np.zeros((0, 1))
+        self.parts = np.zeros((MATRIX_PARTS, 0, 1))
         self.y = np.zeros(0)
         self.dead = self.overflow = self.builds = 0
         self._key = None
 
+    def _check_block(self) -> None:
+        if self.block < 2:
+            raise ValueError(f"coarse block = {self.block}: an aggregate is block x block cells "
+                             "of the neighbour grid, block >= 2 (0 in the solver: no coarse "
+                             "level)")
+
     def build(self, pos, n, cell, nbr, count, grad, src, active, kappa) -> None:
-        if self._key != (n, self.block):
-            self._key = (n, self.block)
-            span = (math.ceil(2.0 / max(self.block, 1)) + 1) ** 2   # aggregates within R
+        if self._key != (n, pos.shape[0], self.block):
+            self._check_block()
+            self._key = (n, pos.shape[0], self.block)
             self.agg = np.empty(n, dtype=np.int64)
-            self.wid = np.zeros((n, span), dtype=np.int64)
-            self.wval = np.zeros((n, span, 2))
+            self.agg_all = np.empty(pos.shape[0], dtype=np.int32)
+            self.wid = np.zeros((n, SLOTS), dtype=np.int64)
+            self.wval = np.zeros((n, SLOTS, 2))
             self.wcnt = np.zeros(n, dtype=np.int64)
         m, hb = aggregate_map(pos, n, self.block * cell, self.agg)
         if self.L.shape != (m, hb + 1):
             self.L = np.empty((m, hb + 1))
+            self.parts = np.empty((MATRIX_PARTS, m, hb + 1))
             self.y = np.empty(m)
         self.mask = active.copy()
-        self.overflow = coarse_push(n, nbr, count, grad, src, self.agg, self.mask, self.wid,
-                                    self.wval, self.wcnt)
-        self.overflow += coarse_matrix(n, self.wid, self.wval, self.wcnt, kappa, self.L)
+        active_aggregates(self.agg, self.mask, n, src, self.agg_all)
+        self.overflow = coarse_push(n, nbr, count, grad, self.agg_all, self.wid, self.wval,
+                                    self.wcnt)
+        self.overflow += coarse_matrix(n, self.wid, self.wval, self.wcnt, kappa, self.parts,
+                                       self.L)
         self.dead = band_cholesky(self.L)
         self.builds += 1
 

@@ -47,6 +47,27 @@ class _Accepted(NamedTuple):
     pressure: np.ndarray
 
 
+class SolveArrays:
+    """The work arrays of the constraint solves, kept by the solver across solves and steps:
+    at 64 000 particles a solve's arrays take 10 MB, and fresh ones cost page faults in every
+    pass that first writes them. The solves of one step run one after the other, so they
+    share one set; a solve reads only its own arrays after it has run (its e)."""
+
+    def __init__(self):
+        self.n = self.n_all = -1
+
+    def fit(self, n: int, n_all: int) -> "SolveArrays":
+        if (n, n_all) != (self.n, self.n_all):
+            self.n, self.n_all = n, n_all
+            for name in ("e", "z", "Ap", "q", "p", "p_old", "best_pressure"):
+                setattr(self, name, np.empty(n))
+            for name in ("dv", "dz", "dp", "dp_old", "best_vel"):
+                setattr(self, name, np.empty((n, 2)))
+            self.active = np.empty(n, dtype=np.int8)
+            self.q_all, self.v_all = np.empty(n_all), np.empty((n_all, 2))
+        return self
+
+
 class ConstraintSolve:
     """The density solve (kind="density": predicted compression e = rho + dt Drho/Dt - rho0)
     or the divergence solve (kind="divergence": e = Drho/Dt) on fluid.particles.vel,
@@ -58,7 +79,8 @@ class ConstraintSolve:
 
     def __init__(self, fluid, tables: FactorTables, *, kind: str, dt: float, base, pressure,
                  wall_velocity, tolerance: float, min_neighbours: int, accept=None,
-                 max_error: float = 0.0, coarse=None, coarse_always: bool = False):
+                 max_error: float = 0.0, coarse=None, coarse_always: bool = False,
+                 arrays: SolveArrays | None = None):
         cfg, P = fluid.config, fluid.particles
         self.fluid, self.density = fluid, kind == "density"
         n = self.n = P.n
@@ -77,13 +99,11 @@ class ConstraintSolve:
         self.max_iterations = cfg.max_iterations
         self.min_neighbours = min_neighbours
         self.active_min = 0 if self.density else min_neighbours
-        self.e, self.z, self.Ap, self.q = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-        self.dv, self.dz = np.empty((n, 2)), np.empty((n, 2))
-        self.active = np.empty(n, dtype=np.int8)
-        # fluid + image copies for the pair loops (an image has its source's q and the
-        # source's velocity reflected about the wall)
-        n_all = fluid.all_pos.shape[0]
-        self.q_all, self.v_all = np.empty(n_all), np.empty((n_all, 2))
+        # fluid + image copies q_all, v_all for the pair loops (an image has its source's q
+        # and the source's velocity reflected about the wall)
+        w = self.work = (arrays or SolveArrays()).fit(n, fluid.all_pos.shape[0])
+        self.e, self.z, self.Ap, self.q, self.dv, self.dz = w.e, w.z, w.Ap, w.q, w.dv, w.dz
+        self.active, self.q_all, self.v_all = w.active, w.q_all, w.v_all
         self.emax = self.held = self.rz = self.res = self.comp = self.setup_res = 0.0
         self.iterations = self.neg = 0
         self.best: _Accepted | None = None
@@ -169,7 +189,10 @@ class ConstraintSolve:
         with an active set is not monotone, so the best accepted iterate is the answer."""
         if (not self.neg and self.res <= self.accept and self._go_on()
                 and (self.best is None or self.res < self.best.residual)):
-            self.best = _Accepted(self.res, self.comp, self.vel.copy(), self.pressure.copy())
+            w = self.work
+            np.copyto(w.best_vel, self.vel)
+            np.copyto(w.best_pressure, self.pressure)
+            self.best = _Accepted(self.res, self.comp, w.best_vel, w.best_pressure)
 
     def _iterate(self, p, dp=None) -> float | None:
         """One CG iteration along p (dp: its velocity change, if known); the next beta, or None
@@ -202,8 +225,15 @@ class ConstraintSolve:
             self._deflate()
         return self.rz / rz_old
 
+    def _directions(self):
+        """The search directions p, p_old and their velocity changes dp, dp_old, zeroed."""
+        w = self.work
+        for a in (w.p, w.p_old, w.dp, w.dp_old):
+            a.fill(0.0)
+        return w.p, w.p_old, w.dp, w.dp_old
+
     def _one_level(self) -> None:
-        p, p_old = np.zeros(self.n), np.zeros(self.n)
+        p, p_old, _, _ = self._directions()
         b = 0.0
         while self._go_on():
             p, p_old = p_old, p
@@ -219,9 +249,7 @@ class ConstraintSolve:
         directions keep it so (their A p is). With coarse_always the first step is taken even
         where the one-level test already passes: it removes the smooth error that the mean
         tolerance lets through."""
-        n = self.n
-        p, p_old = np.zeros(n), np.zeros(n)
-        dp, dp_old = np.zeros((n, 2)), np.zeros((n, 2))
+        p, p_old, dp, dp_old = self._directions()
         b = 0.0
         first = self.coarse_always and self.rz > 0.0
         while (self._go_on() or first) and self.iterations < self.max_iterations:

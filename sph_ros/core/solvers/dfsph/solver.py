@@ -76,7 +76,7 @@ from ...viscosity_switch import mark_hot
 from ...walls import image_velocities
 from ..base import Notice, Solver
 from ..coarse import CoarseLevel
-from .cg import ConstraintSolve, FactorTables
+from .cg import ConstraintSolve, FactorTables, SolveArrays
 from .passes import dfsph_factor
 
 CFL_FACTOR = 1.6           # flow CFL = CFL_FACTOR * cfl_number * h / |v|max (0.4 at the default)
@@ -201,6 +201,7 @@ class DFSPH(Solver):
         self.coarse_always = True
         self.coarse_in_flow = False  # also in flow-limited steps (sph_bench peers --coarse-block)
         self._coarse = CoarseLevel(COARSE_BLOCK)
+        self._arrays = SolveArrays()     # the solves' work arrays, reused step after step
         self._set_constants()
 
     # ---- set-up ---------------------------------------------------------------------------
@@ -286,7 +287,7 @@ class DFSPH(Solver):
             tolerance=cfg.density_tolerance * P.n * cfg.rest_density,
             min_neighbours=self.min_neighbours,
             max_error=MAX_COMPRESSION_RATIO * cfg.density_tolerance * cfg.rest_density,
-            coarse=coarse).run()
+            coarse=coarse, arrays=self._arrays).run()
 
         # 4. drift, neighbours, density and factor at the new positions
         fluid.drift(dt)
@@ -303,7 +304,7 @@ class DFSPH(Solver):
             fluid, self._tables(), kind="divergence", dt=dt, base=P.p, pressure=pv,
             wall_velocity=fluid.walls.velocity, tolerance=aim,
             min_neighbours=self.min_neighbours, accept=per_step,
-            coarse=coarse, coarse_always=self.coarse_always)
+            coarse=coarse, coarse_always=self.coarse_always, arrays=self._arrays)
         div = solve.run()
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
         # the viscosity switch of the next step reads the compression left in the final
