@@ -80,6 +80,55 @@ def test_switched_viscosity_matches_naive(kernel):
 
 
 @pytest.mark.parametrize("kernel", ["poly6_spiky", "wendland_c2"])
+@pytest.mark.parametrize("switched", [False, True])
+def test_dfsph_density_and_factor_pass_matches_naive(kernel, switched):
+    """DFSPH's one pair loop at new positions: rho as the density sum, div v (viscosity switch
+    on), the gradient table g_ij = dW/dr (x_i - x_j) / r of the gradient kernel, the factor
+    beta_i = 1 / (m_rho m (|sum_j g_ij|^2 + sum_j |g_ij|^2)), and with poly6 density and
+    spiky gradients the gradient kernel's own density rho_c = m_rho sum_j W_ij."""
+    rng = np.random.default_rng(7)
+    alpha_max = 1.0 if switched else 0.05
+    sim = random_sim(kernel, rng, solver="dfsph", artificial_viscosity=0.05,
+                     artificial_viscosity_max=alpha_max)
+    cfg, P, fluid = sim.config, sim.particles, sim.fluid
+    solver = sim.solver
+    images, img_vel, src = naive.mirror_images(P.pos, P.vel, *sim.container, cfg.support)
+    rho = naive.density(P.pos, images, cfg.mass, fluid.density_kernel, cfg.support,
+                        fluid.lattice)
+    np.testing.assert_allclose(P.rho, rho, rtol=1e-12)
+    if switched:
+        div = naive.velocity_divergence(P.pos, P.vel, P.rho, images, img_vel, cfg.mass,
+                                        fluid.gradient_kernel, cfg.support)
+        np.testing.assert_allclose(fluid.divergence, div, rtol=1e-9, atol=1e-9 * np.abs(div).max())
+    else:
+        assert fluid.divergence.shape == (0,)
+    tables = solver._tables()
+    allp = np.vstack([P.pos, images])
+    g_sum = np.empty((P.n, 2))
+    g2 = np.empty(P.n)
+    w_sum = np.empty(P.n)
+    for i in range(P.n):
+        d = P.pos[i] - allp
+        r = np.linalg.norm(d, axis=1)
+        m = (r > 0) & (r < cfg.support)
+        g = (naive.kernel_dw_array(fluid.gradient_kernel, r[m], cfg.support) / r[m])[:, None] * d[m]
+        g_sum[i], g2[i] = g.sum(axis=0), (g * g).sum()
+        w_sum[i] = naive.kernel_w_array(fluid.gradient_kernel, r[m], cfg.support).sum()
+    cnt = fluid.grid.count
+    table_sum = np.array([tables.grad[i, :cnt[i]].astype(np.float64).sum(axis=0)
+                          for i in range(P.n)])
+    scale = np.abs(g_sum).max() + np.sqrt(g2).max()
+    np.testing.assert_allclose(table_sum, g_sum, rtol=0, atol=1e-6 * scale)   # float32 table
+    beta = 1.0 / (tables.m_rho * cfg.mass * ((g_sum * g_sum).sum(axis=1) + g2))
+    np.testing.assert_allclose(tables.beta, beta, rtol=1e-5)
+    w0 = naive.kernel_w_array(fluid.gradient_kernel, 0.0, cfg.support)
+    own = fluid.gradient_kernel != fluid.density_kernel
+    assert own == (kernel == "poly6_spiky")
+    rho_c = tables.m_rho * (w0 + w_sum) if own else rho
+    np.testing.assert_allclose(tables.rho_c, rho_c, rtol=1e-12)
+
+
+@pytest.mark.parametrize("kernel", ["poly6_spiky", "wendland_c2"])
 def test_internal_forces_conserve_momentum(kernel):
     # A blob far from the walls, gravity off, every pair term on: the total momentum may change
     # only by round-off, because every pair force is antisymmetric.

@@ -159,18 +159,26 @@ class Fluid:
             self.alpha = np.full(1, cfg.artificial_viscosity)
             self.alpha_peak = cfg.artificial_viscosity
 
-    def compute_density(self) -> None:
+    def compute_density(self, fused_pass=None) -> None:
         """rho of every particle by the SPH sum (images included); images get their source's.
-        With the viscosity switch the same pair loop measures div v, which sets each alpha."""
+        With the viscosity switch the same pair loop measures div v, which sets each alpha.
+        `fused_pass(rho, div, with_div)`, if given, is a solver's pair loop that sums the same
+        rho (and div v) along with its own work (DFSPH's factor pass)."""
         P, cfg = self.particles, self.config
-        args = (self.all_pos, self.all_vel, P.n, self.grid.nbr, self.grid.count, cfg.mass,
-                cfg.support, self.lattice, self.all_rho)
+        div = _NO_ALPHA
         if self.switched_viscosity:
             if self._div.shape[0] != P.n:
                 self._div = np.empty(P.n)
-            density_pass[self.density_kernel, self.gradient_kernel](*args, self._div)
+            div = self._div
+        if fused_pass is not None:
+            fused_pass(self.all_rho, div, self.switched_viscosity)
         else:
-            density_pass[self.density_kernel](*args, _NO_ALPHA)
+            args = (self.all_pos, self.all_vel, P.n, self.grid.nbr, self.grid.count, cfg.mass,
+                    cfg.support, self.lattice, self.all_rho, div)
+            if self.switched_viscosity:
+                density_pass[self.density_kernel, self.gradient_kernel](*args)
+            else:
+                density_pass[self.density_kernel](*args)
         P.rho[:] = self.all_rho[:P.n]
         self._set_alpha()
         copy_to_ghosts(P.rho, P.n, self.ghosts.src, self.all_rho)

@@ -55,30 +55,43 @@ from ...numba_config import JIT, JIT_GATHER
 from ...walls import image_velocities
 
 
-def _dfsph_factor(kid):
-    """The factor pass for kernel `kid` (see kernels.specialise)."""
+def _density_and_factor(dk, gk, with_div):
+    """The density and factor pass for density kernel `dk`, gradient kernel `gk`, and whether
+    it also measures div v (see kernels.specialise)."""
     @njit(parallel=True, **JIT)
-    def dfsph_factor(pos, n, nbr, count, mass, m_rho, R, grad, beta, rho_c):
-        """grad[i, k] = g_ij of the k-th neighbour (a table the solves reuse, so their iterations
-        evaluate no kernel) and the DFSPH factor beta_i (0 for a particle without neighbours).
-        With a non-empty rho_c, also the density sum of this same kernel, rho_c_i =
-        m_rho (W(0) + sum_j W_ij): the density whose time derivative the continuity sums are
-        (needed when the simulation's density kernel is another one, poly6 with spiky)."""
-        dens = rho_c.shape[0] > 0
+    def density_and_factor(pos, vel, n, nbr, count, mass, lattice, m_rho, R, rho, div, grad,
+                           beta, rho_c):
+        """One pair loop for what a DFSPH step needs at new positions:
+        - rho_i = (m / lattice) (W(0) + sum_j W_ij) with kernel dk, density.py's density sum,
+          and (with_div) div v_i = (1 / rho_i) sum_j m (v_j - v_i) . grad W_ij with kernel gk,
+          as density.density_pass computes them;
+        - grad[i, k] = g_ij of the k-th neighbour with kernel gk (a table the solves reuse, so
+          their iterations evaluate no kernel) and the DFSPH factor beta_i (0 for a particle
+          without neighbours);
+        - with a non-empty rho_c, the density sum of kernel gk, rho_c_i = m_rho (W(0) +
+          sum_j W_ij): the density whose time derivative the continuity sums are (needed when
+          the density kernel is another one, poly6 with spiky)."""
+        own = rho_c.shape[0] > 0
+        scale = mass / lattice
         for i in prange(n):
             xi, yi = pos[i, 0], pos[i, 1]
             sx = 0.0
             sy = 0.0
             s2 = 0.0
-            sw = kernel_w(kid, 0.0, R)
+            sd = kernel_w(dk, 0.0, R)
+            sg = kernel_w(gk, 0.0, R)
+            d = 0.0
             for k in range(count[i]):
                 j = nbr[i, k]
                 dx = xi - pos[j, 0]
                 dy = yi - pos[j, 1]
                 r = math.sqrt(dx * dx + dy * dy)
-                c = kernel_dw_r(kid, r, R)
-                if dens:
-                    sw += kernel_w(kid, r, R)
+                c = kernel_dw_r(gk, r, R)
+                sd += kernel_w(dk, r, R)
+                if own:
+                    sg += kernel_w(gk, r, R)
+                if with_div:
+                    d += ((vel[j, 0] - vel[i, 0]) * dx + (vel[j, 1] - vel[i, 1]) * dy) * c
                 gx = c * dx
                 gy = c * dy
                 grad[i, k, 0] = gx
@@ -86,14 +99,17 @@ def _dfsph_factor(kid):
                 sx += gx
                 sy += gy
                 s2 += gx * gx + gy * gy
-            d = m_rho * mass * (sx * sx + sy * sy + s2)
-            beta[i] = 1.0 / d if d > 1e-300 else 0.0
-            if dens:
-                rho_c[i] = m_rho * sw
-    return dfsph_factor
+            rho[i] = scale * sd
+            if with_div:
+                div[i] = mass * d / rho[i]
+            q = m_rho * mass * (sx * sx + sy * sy + s2)
+            beta[i] = 1.0 / q if q > 1e-300 else 0.0
+            if own:
+                rho_c[i] = m_rho * sg
+    return density_and_factor
 
 
-dfsph_factor = specialise(_dfsph_factor)
+density_and_factor = specialise(_density_and_factor)
 
 
 @njit(parallel=True, **JIT_GATHER)

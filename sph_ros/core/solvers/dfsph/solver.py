@@ -77,7 +77,7 @@ from ...walls import image_velocities
 from ..base import Notice, Solver
 from ..coarse import CoarseLevel
 from .cg import ConstraintSolve, FactorTables, SolveArrays
-from .passes import dfsph_factor
+from .passes import density_and_factor
 
 CFL_FACTOR = 1.6           # flow CFL = CFL_FACTOR * cfl_number * h / |v|max (0.4 at the default)
 DEFICIENT_FRACTION = 0.6   # the divergence solve leaves out particles with fewer neighbours than
@@ -427,9 +427,9 @@ class DFSPH(Solver):
         return np.full(1, base)
 
     def _density_and_factor(self) -> None:
+        """Density (the fluid's, with its div v), gradient table and factor in one pair loop."""
         fluid = self.fluid
         cfg, P = fluid.config, fluid.particles
-        fluid.compute_density()
         nbr, count = fluid.grid.nbr, fluid.grid.count
         width = int(count.max()) if P.n else 0
         if self._grad_buf.size < nbr.size * 2:
@@ -438,9 +438,13 @@ class DFSPH(Solver):
         if self._beta.shape[0] != P.n:
             self._beta = np.empty(P.n)
             self._rho_c = np.empty(P.n) if self._own_density else _EMPTY
-        dfsph_factor[fluid.gradient_kernel](fluid.all_pos, P.n, nbr, fluid.grid.count, cfg.mass,
-                                            self.m_rho, cfg.support, self._grad, self._beta,
-                                            self._rho_c)
+
+        def fused(rho, div, with_div):
+            key = (fluid.density_kernel, fluid.gradient_kernel, with_div)
+            density_and_factor[key](fluid.all_pos, fluid.all_vel, P.n, nbr, count, cfg.mass,
+                                    fluid.lattice, self.m_rho, cfg.support, rho, div,
+                                    self._grad, self._beta, self._rho_c)
+        fluid.compute_density(fused)
 
     def _nonpressure(self) -> None:
         """P.acc = the non-pressure accelerations of the current state, for max_dt's force
