@@ -40,6 +40,9 @@ class SolveResult:
     max_error: float        # the largest error of one particle
 
 
+_NONE2 = np.zeros((0, 2))   # no velocity change to carry (direction)
+
+
 class _Accepted(NamedTuple):
     residual: float
     compression: float
@@ -225,19 +228,13 @@ class ConstraintSolve:
             self._deflate()
         return self.rz / rz_old
 
-    def _directions(self):
-        """The search directions p, p_old and their velocity changes dp, dp_old, zeroed."""
-        w = self.work
-        for a in (w.p, w.p_old, w.dp, w.dp_old):
-            a.fill(0.0)
-        return w.p, w.p_old, w.dp, w.dp_old
-
     def _one_level(self) -> None:
-        p, p_old, _, _ = self._directions()
+        w = self.work
+        p, p_old = w.p, w.p_old
         b = 0.0
         while self._go_on():
             p, p_old = p_old, p
-            direction(self.z, b, p_old, p)
+            direction(self.z, _NONE2, b, p_old, _NONE2, p, _NONE2)
             b = self._iterate(p)
             if b is None:
                 break
@@ -249,7 +246,8 @@ class ConstraintSolve:
         directions keep it so (their A p is). With coarse_always the first step is taken even
         where the one-level test already passes: it removes the smooth error that the mean
         tolerance lets through."""
-        p, p_old, dp, dp_old = self._directions()
+        w = self.work
+        p, p_old, dp, dp_old = w.p, w.p_old, w.dp, w.dp_old
         b = 0.0
         first = self.coarse_always and self.rz > 0.0
         while (self._go_on() or first) and self.iterations < self.max_iterations:
@@ -273,9 +271,7 @@ class ConstraintSolve:
                     break
             p, p_old = p_old, p
             dp, dp_old = dp_old, dp
-            direction(self.z, b, p_old, p)
-            np.multiply(dp_old, b, out=dp)
-            dp += self.dz
+            direction(self.z, self.dz, b, p_old, dp_old, p, dp)
             b = self._iterate(p, dp)
             if b is None:
                 break

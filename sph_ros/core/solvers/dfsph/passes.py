@@ -171,10 +171,26 @@ def dot(a, b):
 
 
 @njit(**JIT)
-def direction(z, b, p_old, p):
-    """The CG search direction p = z + b p_old."""
-    for i in range(p.shape[0]):
+def direction(z, dz, b, p_old, dp_old, p, dp):
+    """The CG search direction p = z + b p_old and, with a non-empty dz (the velocity change of
+    z), its velocity change dp = dz + b dp_old. A restart (b = 0) reads no old direction, so
+    the work arrays need no zeroing."""
+    n = p.shape[0]
+    with_dv = dz.shape[0] > 0
+    if b == 0.0:
+        for i in range(n):
+            p[i] = z[i]
+        if with_dv:
+            for i in range(n):
+                dp[i, 0] = dz[i, 0]
+                dp[i, 1] = dz[i, 1]
+        return
+    for i in range(n):
         p[i] = z[i] + b * p_old[i]
+    if with_dv:
+        for i in range(n):
+            dp[i, 0] = dz[i, 0] + b * dp_old[i, 0]
+            dp[i, 1] = dz[i, 1] + b * dp_old[i, 1]
 
 
 @njit(**JIT)
