@@ -85,7 +85,9 @@ def test_dfsph_density_and_factor_pass_matches_naive(kernel, switched):
     """DFSPH's one pair loop at new positions: rho as the density sum, div v (viscosity switch
     on), the gradient table g_ij = dW/dr (x_i - x_j) / r of the gradient kernel, the factor
     beta_i = 1 / (m_rho m (|sum_j g_ij|^2 + sum_j |g_ij|^2)), and with poly6 density and
-    spiky gradients the gradient kernel's own density rho_c = m_rho sum_j W_ij."""
+    spiky gradients the gradient kernel's own density rho_c = m_rho sum_j W_ij; and the
+    compression rate m_rho sum_j (v_i - v_j) . g_ij over the table, the divergence solve's
+    starting error."""
     rng = np.random.default_rng(7)
     alpha_max = 1.0 if switched else 0.05
     sim = random_sim(kernel, rng, solver="dfsph", artificial_viscosity=0.05,
@@ -126,6 +128,13 @@ def test_dfsph_density_and_factor_pass_matches_naive(kernel, switched):
     assert own == (kernel == "poly6_spiky")
     rho_c = tables.m_rho * (w0 + w_sum) if own else rho
     np.testing.assert_allclose(tables.rho_c, rho_c, rtol=1e-12)
+    # the compression rate over the table's gradients: the divergence solve's starting error
+    vel = fluid.all_vel
+    nbr = fluid.grid.nbr
+    rate = np.array([tables.m_rho * np.sum((vel[i] - vel[nbr[i, :cnt[i]]])
+                                           * tables.grad[i, :cnt[i]].astype(np.float64))
+                     for i in range(P.n)])
+    np.testing.assert_allclose(solver._rate, rate, rtol=0, atol=1e-12 * np.abs(rate).max())
 
 
 @pytest.mark.parametrize("kernel", ["poly6_spiky", "wendland_c2"])

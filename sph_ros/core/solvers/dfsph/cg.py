@@ -83,7 +83,7 @@ class ConstraintSolve:
     def __init__(self, fluid, tables: FactorTables, *, kind: str, dt: float, base, pressure,
                  wall_velocity, tolerance: float, min_neighbours: int, accept=None,
                  max_error: float = 0.0, coarse=None, coarse_always: bool = False,
-                 arrays: SolveArrays | None = None):
+                 arrays: SolveArrays | None = None, start_error=None):
         cfg, P = fluid.config, fluid.particles
         self.fluid, self.density = fluid, kind == "density"
         n = self.n = P.n
@@ -114,6 +114,9 @@ class ConstraintSolve:
         # the solve first iterates, and again when a restart changes the active set
         self.coarse, self.coarse_built, self.coarse_pending = coarse, False, False
         self.coarse_always = coarse_always
+        # the error of the starting velocities where a pass already summed it (the divergence
+        # solve's, from the density and factor pass), else None: a fresh continuity pass
+        self.start_error = start_error
         self.kappa = self.cdt * tables.m_rho * cfg.mass     # A = kappa B^T B (coarse.py)
 
     # ---- the residual and the active set ---------------------------------------------------
@@ -278,7 +281,11 @@ class ConstraintSolve:
             self._keep()
 
     def run(self) -> SolveResult:
-        self._fresh_error()
+        if self.start_error is None:
+            self._fresh_error()
+        else:
+            np.copyto(self.e, self.start_error)
+            self.emax = float(self.e.max()) if self.n else 0.0
         self._setup()
         self._keep()
         if self.coarse is None:

@@ -60,7 +60,7 @@ def _density_and_factor(dk, gk, with_div):
     it also measures div v (see kernels.specialise)."""
     @njit(parallel=True, **JIT)
     def density_and_factor(pos, vel, n, nbr, count, mass, lattice, m_rho, R, rho, div, grad,
-                           beta, rho_c):
+                           beta, rho_c, rate):
         """One pair loop for what a DFSPH step needs at new positions:
         - rho_i = (m / lattice) (W(0) + sum_j W_ij) with kernel dk, density.py's density sum,
           and (with_div) div v_i = (1 / rho_i) sum_j m (v_j - v_i) . grad W_ij with kernel gk,
@@ -70,7 +70,10 @@ def _density_and_factor(dk, gk, with_div):
           without neighbours);
         - with a non-empty rho_c, the density sum of kernel gk, rho_c_i = m_rho (W(0) +
           sum_j W_ij): the density whose time derivative the continuity sums are (needed when
-          the density kernel is another one, poly6 with spiky)."""
+          the density kernel is another one, poly6 with spiky);
+        - rate_i = m_rho sum_j (v_i - v_j) . g_ij over the table's (float32) g_ij: the
+          compression rate continuity_error gives for these velocities, the divergence
+          solve's starting error (vel: the fluid's and the images' velocities)."""
         own = rho_c.shape[0] > 0
         scale = mass / lattice
         for i in prange(n):
@@ -81,6 +84,8 @@ def _density_and_factor(dk, gk, with_div):
             sd = kernel_w(dk, 0.0, R)
             sg = kernel_w(gk, 0.0, R)
             d = 0.0
+            se = 0.0
+            vxi, vyi = vel[i, 0], vel[i, 1]
             for k in range(count[i]):
                 j = nbr[i, k]
                 dx = xi - pos[j, 0]
@@ -90,15 +95,19 @@ def _density_and_factor(dk, gk, with_div):
                 sd += kernel_w(dk, r, R)
                 if own:
                     sg += kernel_w(gk, r, R)
+                dvx = vxi - vel[j, 0]
+                dvy = vyi - vel[j, 1]
                 if with_div:
-                    d += ((vel[j, 0] - vel[i, 0]) * dx + (vel[j, 1] - vel[i, 1]) * dy) * c
+                    d -= (dvx * dx + dvy * dy) * c
                 gx = c * dx
                 gy = c * dy
                 grad[i, k, 0] = gx
                 grad[i, k, 1] = gy
+                se += dvx * grad[i, k, 0] + dvy * grad[i, k, 1]
                 sx += gx
                 sy += gy
                 s2 += gx * gx + gy * gy
+            rate[i] = m_rho * se
             rho[i] = scale * sd
             if with_div:
                 div[i] = mass * d / rho[i]

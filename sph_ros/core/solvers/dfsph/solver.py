@@ -185,6 +185,7 @@ class DFSPH(Solver):
         self._grad = np.zeros((0, 0, 2), dtype=np.float32)
         self._grad_buf = np.zeros(0, dtype=np.float32)
         self._beta = np.zeros(0)
+        self._rate = np.zeros(0)     # the compression rate at the factor pass's velocities
         self._hot = np.zeros(0, dtype=np.uint8)   # particles the viscosity sweep starts from
         self._rho_c = _EMPTY
         self._last = {"density_iterations": 0, "divergence_iterations": 0,
@@ -303,7 +304,7 @@ class DFSPH(Solver):
         solve = ConstraintSolve(
             fluid, self._tables(), kind="divergence", dt=dt, base=P.p, pressure=pv,
             wall_velocity=fluid.walls.velocity, tolerance=aim,
-            min_neighbours=self.min_neighbours, accept=per_step,
+            min_neighbours=self.min_neighbours, accept=per_step, start_error=self._rate,
             coarse=coarse, coarse_always=self.coarse_always, arrays=self._arrays)
         div = solve.run()
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
@@ -437,13 +438,14 @@ class DFSPH(Solver):
         self._grad = self._grad_buf[:P.n * width * 2].reshape(P.n, width, 2)
         if self._beta.shape[0] != P.n:
             self._beta = np.empty(P.n)
+            self._rate = np.empty(P.n)
             self._rho_c = np.empty(P.n) if self._own_density else _EMPTY
 
         def fused(rho, div, with_div):
             key = (fluid.density_kernel, fluid.gradient_kernel, with_div)
             density_and_factor[key](fluid.all_pos, fluid.all_vel, P.n, nbr, count, cfg.mass,
                                     fluid.lattice, self.m_rho, cfg.support, rho, div,
-                                    self._grad, self._beta, self._rho_c)
+                                    self._grad, self._beta, self._rho_c, self._rate)
         fluid.compute_density(fused)
 
     def _nonpressure(self) -> None:
