@@ -61,19 +61,14 @@ def _density_and_factor(dk, gk, with_div):
     @njit(parallel=True, **JIT)
     def density_and_factor(pos, vel, n, nbr, count, mass, lattice, m_rho, R, rho, div, grad,
                            beta, rho_c, rate):
-        """One pair loop for what a DFSPH step needs at new positions:
-        - rho_i = (m / lattice) (W(0) + sum_j W_ij) with kernel dk, density.py's density sum,
-          and (with_div) div v_i = (1 / rho_i) sum_j m (v_j - v_i) . grad W_ij with kernel gk,
-          as density.density_pass computes them;
-        - grad[i, k] = g_ij of the k-th neighbour with kernel gk (a table the solves reuse, so
-          their iterations evaluate no kernel) and the DFSPH factor beta_i (0 for a particle
-          without neighbours);
-        - with a non-empty rho_c, the density sum of kernel gk, rho_c_i = m_rho (W(0) +
-          sum_j W_ij): the density whose time derivative the continuity sums are (needed when
-          the density kernel is another one, poly6 with spiky);
-        - rate_i = m_rho sum_j (v_i - v_j) . g_ij over the table's (float32) g_ij: the
-          compression rate continuity_error gives for these velocities, the divergence
-          solve's starting error (vel: the fluid's and the images' velocities)."""
+        """One pair loop for what a DFSPH step needs at new positions: rho_i and (with_div)
+        div v_i as density.density_pass gives them (kernels dk, gk); the gradient table
+        grad[i, k] = g_ij of kernel gk (the solves' iterations then evaluate no kernel); the
+        factor beta_i (0 without neighbours); with a non-empty rho_c the density sum of kernel
+        gk, rho_c_i = m_rho (W(0) + sum_j W_ij), whose time derivative the continuity sums are
+        (poly6 density with spiky gradients); and rate_i = m_rho sum_j (v_i - v_j) . g_ij
+        over the float32 table, continuity_error's compression rate for these velocities (the
+        fluid's and images'), the divergence solve's starting error."""
         own = rho_c.shape[0] > 0
         scale = mass / lattice
         for i in prange(n):
