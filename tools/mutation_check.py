@@ -68,8 +68,18 @@ MUTANTS = [
            "s = kernel_w(kid, 0.0, R)", "s = 0.0",
            (REFS, "test/test_passes.py", ANYDX), "the density sum leaves out W(0)"),
     Mutant("density without lattice scaling", "density",
-           "scale = mass / lattice", "scale = mass",
+           "scale = mass / lattice\n        for i in prange(n):\n            xi, yi = pos[i, 0], "
+           "pos[i, 1]\n            s = kernel_w",
+           "scale = mass\n        for i in prange(n):\n            xi, yi = pos[i, 0], "
+           "pos[i, 1]\n            s = kernel_w",
            ("test/test_passes.py", REFS), "rho not divided by the lattice sum"),
+    Mutant("DFSPH density without lattice scaling", "DFSPH",
+           "scale = mass / lattice\n        for i in prange(n):\n            xi, yi = pos[i, 0], "
+           "pos[i, 1]\n            sx = 0.0",
+           "scale = mass\n        for i in prange(n):\n            xi, yi = pos[i, 0], "
+           "pos[i, 1]\n            sx = 0.0",
+           ("test/test_passes.py::test_dfsph_density_and_factor_pass_matches_naive",),
+           "the density and factor pass's rho not divided by the lattice sum"),
     Mutant("Tait B = rho0 c0^2", "EOS",
            "B = rho0 * c0 * c0 / 7.0\n    for i in range(rho.shape[0]):",
            "B = rho0 * c0 * c0\n    for i in range(rho.shape[0]):",
@@ -108,8 +118,8 @@ MUTANTS = [
            ("test/test_passes.py::test_pairwise_viscosity_decays_one_pair_exactly_and_never_reverses_it",),
            "DFSPH's viscosity impulse is the explicit Euler step: long steps reverse a pair"),
     Mutant("mirror pair leaves the image's source alone", "forces",
-           "vel[s, 1] -= f * (-dy if c & (BOTTOM | TOP) else dy)",
-           "vel[s, 1] -= 0.0 * f * (-dy if c & (BOTTOM | TOP) else dy)",
+           "vel[s, 1] -= -fy if c & (BOTTOM | TOP) else fy",
+           "vel[s, 1] -= 0.0 * (-fy if c & (BOTTOM | TOP) else fy)",
            ("test/test_impact.py::test_a_film_sliding_up_a_free_slip_wall_is_ballistic",),
            "a wall pair's impulse along the wall is not given back: the wall drags the liquid"),
     Mutant("pair-impulse sweep takes two of its four block classes", "forces",
