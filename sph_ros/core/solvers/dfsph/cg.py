@@ -52,9 +52,9 @@ class _Accepted(NamedTuple):
 
 class SolveArrays:
     """The work arrays of the constraint solves, kept by the solver across solves and steps:
-    at 64 000 particles a solve's arrays take 10 MB, and fresh ones cost page faults in every
-    pass that first writes them. The solves of one step run one after the other, so they
-    share one set; a solve reads only its own arrays after it has run (its e)."""
+    at 64 000 particles a solve's arrays take 10 MB, and allocating (and zeroing) them per
+    solve cost the tank at rest 1-2 ms a step. The solves of one step run one after the
+    other, so they share one set; a solve reads only its own arrays after it has run (its e)."""
 
     def __init__(self):
         self.n = self.n_all = -1
