@@ -99,6 +99,18 @@ def test_a_deep_narrow_tank_stays_at_rest_with_the_coarse_level():
     assert np.all(np.abs(ratio - 1.0) < 0.01)          # at every step, within 1 %
 
 
+def test_the_free_surface_of_a_tank_at_rest_stays_down():
+    # The 2 m x 1 m tank at dx = 0.01 m (100 rows) for 2 s. Surface particles idle in both
+    # solves held pressure too small to release (35-67 Pa at 2 mm depth against 17-19 Pa
+    # hydrostatic); re-applied at every warm start it threw one up at 0.47 m/s and swung the
+    # floor to 0.959 x rho0 g D within the last 0.5 s. Pressure neither solve holds is dropped.
+    sim = Simulation.from_scene("tank", dx=0.01, solver="dfsph", depth=1.0, width=2.0,
+                                height=1.5)
+    _, ratio, d = rest_run(sim, 2.0, 1.5)
+    assert np.all(np.abs(ratio - 1.0) < 0.01)          # at every step, within 1 %
+    assert d["max_speed"] < 0.01 * sim.config.reference_speed
+
+
 def test_a_sparse_idle_particle_does_not_keep_its_pressure():
     # A pair of drops in the air is idle in the density solve and too sparse for the divergence
     # solve, so neither solve keeps it: pressure it held used to stay (its exact release was

@@ -282,13 +282,15 @@ class DFSPH(Solver):
         fluid.check_finite(vsum2, "velocities")
 
         # 3. constant-density solve; the images move with the wall velocity of the coming drift
-        dens = ConstraintSolve(
+        dens_solve = ConstraintSolve(
             fluid, self._tables(), kind="density", dt=dt, base=_EMPTY, pressure=P.p,
             wall_velocity=fluid.walls.velocity_for(dt),
             tolerance=cfg.density_tolerance * P.n * cfg.rest_density,
             min_neighbours=self.min_neighbours,
             max_error=MAX_COMPRESSION_RATIO * cfg.density_tolerance * cfg.rest_density,
-            coarse=coarse, arrays=self._arrays).run()
+            coarse=coarse, arrays=self._arrays)
+        dens = dens_solve.run()
+        dens_idle = dens_solve.active == 0       # a copy: the solves share their work arrays
 
         # 4. drift, neighbours, density and factor at the new positions
         fluid.drift(dt)
@@ -308,6 +310,11 @@ class DFSPH(Solver):
             coarse=coarse, coarse_always=self.coarse_always, arrays=self._arrays)
         div = solve.run()
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
+        # pressure that neither solve holds (a particle idle in both, too little to release
+        # exactly) leaves the bookkeeping: kept, every warm start pushes the particle with it
+        # again, and at a free surface it throws particles up (docs/dfsph.md, "Three
+        # safeguards of the solves")
+        P.p[dens_idle & (solve.active == 0)] = 0.0
         # the viscosity switch of the next step reads the compression left in the final
         # velocities (the solve's residual D rho / Dt = -rho div v), not that of v* before
         # this solve removed it, beyond the solve's own noise (DIV_FLOOR)
