@@ -312,8 +312,8 @@ class DFSPH(Solver):
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
         # pressure that neither solve holds (a particle idle in both, too little to release
         # exactly) leaves the bookkeeping: kept, every warm start pushes the particle with it
-        # again, and at a free surface it throws particles up (docs/dfsph.md, "Three
-        # safeguards of the solves")
+        # again, and at a free surface it throws particles up (docs/dfsph.md, "Safeguards
+        # of the solves")
         P.p[dens_idle & (solve.active == 0)] = 0.0
         # the viscosity switch of the next step reads the compression left in the final
         # velocities (the solve's residual D rho / Dt = -rho div v), not that of v* before
