@@ -151,7 +151,7 @@ MUTANTS = [
            ("test/test_coarse.py::test_the_solves_matrix_is_the_kinetic_energy_of_its_push",),
            "the images of a velocity change keep their source's velocity: A is no Gram matrix"),
     Mutant("pressure neither solve holds is kept", "DFSPH",
-           "        P.p[dens_idle & (solve.active == 0)] = 0.0\n", "\n",
+           "    p[dens_idle & (div_active == 0)] = 0.0", "    return",
            ("test/test_dfsph.py::test_the_free_surface_of_a_tank_at_rest_stays_down",),
            "surface particles idle in both solves keep pressure too small to release: every "
            "warm start throws them up"),

@@ -310,11 +310,7 @@ class DFSPH(Solver):
             coarse=coarse, coarse_always=self.coarse_always, arrays=self._arrays)
         div = solve.run()
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
-        # pressure that neither solve holds (a particle idle in both, too little to release
-        # exactly) leaves the bookkeeping: kept, every warm start pushes the particle with it
-        # again, and at a free surface it throws particles up (docs/dfsph.md, "Safeguards
-        # of the solves")
-        P.p[dens_idle & (solve.active == 0)] = 0.0
+        _drop_unheld(P.p, dens_idle, solve.active)
         # the viscosity switch of the next step reads the compression left in the final
         # velocities (the solve's residual D rho / Dt = -rho div v), not that of v* before
         # this solve removed it, beyond the solve's own noise (DIV_FLOOR)
@@ -503,6 +499,13 @@ class DFSPH(Solver):
         self._last = dict(last)
         self.fluid.update_neighbours()
         self._density_and_factor()
+
+
+def _drop_unheld(p, dens_idle, div_active) -> None:
+    """Pressure that neither solve holds (a particle idle in both, too little to release
+    exactly) leaves the bookkeeping: kept, every warm start pushes the particle with it again,
+    and at a free surface it throws particles up (docs/dfsph.md, "Safeguards of the solves")."""
+    p[dens_idle & (div_active == 0)] = 0.0
 
 
 class _Window:
