@@ -32,6 +32,38 @@ def test_sph_run_runs_a_scene_and_writes_json(tmp_path):
     assert bad.returncode == 2 and "SimConfig.dx" in bad.stderr
 
 
+# Runs both solvers' dam break for a few steps, then lists the package's compiled functions
+# that compiled in this process (numba counts a compile from scratch as a cache miss).
+_COMPILED_HERE = """
+import sys
+from numba.core.registry import CPUDispatcher
+from sph_ros.core.kernels import specialise
+from sph_ros.core.simulation import Simulation
+for solver in ("dfsph", "wcsph"):
+    Simulation.from_scene("dam_break", dx=0.05, solver=solver).advance(0.05)
+compiled = []
+for module in [m for name, m in sys.modules.items() if name.startswith("sph_ros")]:
+    for name, obj in vars(module).items():
+        variants = obj._variants.items() if isinstance(obj, specialise) else (
+            [((), obj)] if isinstance(obj, CPUDispatcher) else [])
+        compiled += [f"{module.__name__}.{name}{key}" for key, fn in variants
+                     if sum(fn.stats.cache_misses.values())]
+print(sorted(set(compiled)))
+"""
+
+
+def test_a_second_process_compiles_nothing():
+    # cache=True must hold for every pass: a pass that misses numba's cache compiles again in
+    # every process (a node's first step, every sph_run) and appends to the cache's index
+    run = [sys.executable, "-c", _COMPILED_HERE]
+    env = {**os.environ, "PYTHONPATH": ROOT}
+    first = subprocess.run(run, cwd=ROOT, capture_output=True, text=True, env=env, timeout=600)
+    assert first.returncode == 0, first.stderr
+    second = subprocess.run(run, cwd=ROOT, capture_output=True, text=True, env=env, timeout=600)
+    assert second.returncode == 0, second.stderr
+    assert second.stdout.strip() == "[]"
+
+
 # ---- the core's one-way data path, checked on the source -----------------------------------
 def _modules(*parts):
     import pathlib

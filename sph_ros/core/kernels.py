@@ -38,7 +38,9 @@ class specialise:
     of branching on them in every pair: a branch on a runtime choice keeps the pair loops
     from vectorising.
     A closure over ints and bools caches like any other function; variants compile on first
-    use.
+    use. A closure over a compiled function does not: numba's cache key pickles it with an id
+    new to each process, so it would compile again in every process (call a global jitted
+    function with the closure's constants instead).
 
         density_pass = specialise(_density_pass)   ...   density_pass[kid](args)
     """

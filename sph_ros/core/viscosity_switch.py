@@ -98,7 +98,12 @@ def _kick_pair(vel, i, j, n, s, c, fx, fy):
         vel[s, 1] -= -fy if c & (BOTTOM | TOP) else fy
 
 
-def _block_impulses(kid):
+# inlined into the sweep's closure, where kid is a constant: a closure that holds a compiled
+# function instead of ints would miss numba's cache in every process (its key pickles the
+# function, with an id new to each process) and recompile
+@njit(inline="always", **JIT)
+def _block_impulses(kid, first, stop, pos, rho, vel, n, nbr, count, src, code, vW, vH, alpha,
+                    eps, k, R, hot):
     """Monaghan's artificial viscosity applied as pair impulses, each pair solved exactly.
 
     For one approaching pair (u = v_ij . r_ij < 0) the viscosity of pressure_force.py alone
@@ -113,44 +118,37 @@ def _block_impulses(kid):
     approach speed, and taken together (once, from the lower index) i gets f r_ij and s the
     mirror image of -f r_ij, which decays u exactly and keeps the momentum along the wall (the
     wall pushes only along its normal). A particle's pair with its own image gives it f r_ij
-    alone: its image follows it."""
-    @njit(**JIT)
-    def block_impulses(first, stop, pos, rho, vel, n, nbr, count, src, code, vW, vH, alpha, eps,
-                       k, R, hot):
-        """The pair impulses of particles first..stop-1, in index order."""
-        last = alpha.shape[0] - 1
-        every = hot.shape[0] == 0
-        for i in range(first, stop):
-            if not every and hot[i] == 0:
+    alone: its image follows it. These are the pair impulses of particles first..stop-1, in
+    index order."""
+    last = alpha.shape[0] - 1
+    every = hot.shape[0] == 0
+    for i in range(first, stop):
+        if not every and hot[i] == 0:
+            continue
+        xi, yi, ri = pos[i, 0], pos[i, 1], rho[i]
+        ai = alpha[0] if last == 0 else alpha[i]
+        for kk in range(count[i]):
+            j = nbr[i, kk]
+            a_ij = ai + alpha[min(j, last)]
+            if a_ij <= 0.0:
+                continue              # no viscosity left to this pair
+            s, c = _partner(i, j, n, src, code)
+            if s < 0:
                 continue
-            xi, yi, ri = pos[i, 0], pos[i, 1], rho[i]
-            ai = alpha[0] if last == 0 else alpha[i]
-            for kk in range(count[i]):
-                j = nbr[i, kk]
-                a_ij = ai + alpha[min(j, last)]
-                if a_ij <= 0.0:
-                    continue              # no viscosity left to this pair
-                s, c = _partner(i, j, n, src, code)
-                if s < 0:
-                    continue
-                dx = xi - pos[j, 0]
-                dy = yi - pos[j, 1]
-                r2 = dx * dx + dy * dy
-                if r2 <= 0.0:
-                    continue
-                vjx, vjy = _velocity_of(vel, j, n, s, c, vW, vH)
-                u = (vel[i, 0] - vjx) * dx + (vel[i, 1] - vjy) * dy
-                if u >= 0.0:
-                    continue
-                lam_dt = k * a_ij * kernel_dw_r(kid, math.sqrt(r2), R) * (
-                    r2 / ((r2 + eps) * (ri + rho[j])))
-                # half the change of u, along r_ij / r^2, to each side
-                f = 0.5 * u * (math.exp(-lam_dt) - 1.0) / r2
-                _kick_pair(vel, i, j, n, s, c, f * dx, f * dy)
-    return block_impulses
-
-
-block_impulses = specialise(_block_impulses)
+            dx = xi - pos[j, 0]
+            dy = yi - pos[j, 1]
+            r2 = dx * dx + dy * dy
+            if r2 <= 0.0:
+                continue
+            vjx, vjy = _velocity_of(vel, j, n, s, c, vW, vH)
+            u = (vel[i, 0] - vjx) * dx + (vel[i, 1] - vjy) * dy
+            if u >= 0.0:
+                continue
+            lam_dt = k * a_ij * kernel_dw_r(kid, math.sqrt(r2), R) * (
+                r2 / ((r2 + eps) * (ri + rho[j])))
+            # half the change of u, along r_ij / r^2, to each side
+            f = 0.5 * u * (math.exp(-lam_dt) - 1.0) / r2
+            _kick_pair(vel, i, j, n, s, c, f * dx, f * dy)
 
 
 def _pairwise_viscosity(kid):
@@ -166,8 +164,6 @@ def _pairwise_viscosity(kid):
     in parallel (CHUNK at a time: the caller sets numba.parallel_chunksize) and the pairs of a
     block in index order. The order, and so the result, does not depend on the number of
     threads."""
-    impulses = block_impulses[kid]
-
     @njit(parallel=True, **JIT)
     def pairwise_viscosity(pos, rho, vel, n, nbr, count, src, code, vW, vH, mass, R, h, alpha,
                            c0, dt, cell_start, nx, hot):
@@ -184,8 +180,8 @@ def _pairwise_viscosity(kid):
                 b = 2 * (t % nb) + block0
                 first = cell_start[r * nx + b * BLOCK]
                 stop = cell_start[r * nx + min((b + 1) * BLOCK, nx)]
-                impulses(first, stop, pos, rho, vel, n, nbr, count, src, code, vW, vH, alpha,
-                         eps, k, R, hot)
+                _block_impulses(kid, first, stop, pos, rho, vel, n, nbr, count, src, code, vW,
+                                vH, alpha, eps, k, R, hot)
     return pairwise_viscosity
 
 
