@@ -126,6 +126,12 @@ MUTANTS = [
            "for cls in range(4):", "for cls in range(2):",
            ("test/test_passes.py::test_pairwise_viscosity_is_monaghans_viscosity_over_a_short_step",),
            "the pairs of the odd grid rows get no viscosity"),
+    Mutant("viscosity sweep holds its block pass in its closure", "numba cache",
+           "    @njit(parallel=True, **JIT)\n    def pairwise_viscosity(",
+           "    _block_impulses = globals()['_block_impulses']\n\n"
+           "    @njit(parallel=True, **JIT)\n    def pairwise_viscosity(",
+           ("test/test_architecture.py::test_a_second_process_compiles_nothing",),
+           "the sweep's cache key changes in every process: it compiles again in each"),
     Mutant("capped solve lets negative pressures pile up", "DFSPH",
            "if (res_a <= self.tolerance and (self.neg or not self._capped())) or res_i > res_a:",
            "if (res_a <= self.tolerance and not self._capped()) or res_i > res_a:",
