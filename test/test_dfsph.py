@@ -340,6 +340,22 @@ def test_a_very_viscous_liquid_creates_no_energy():
     assert most <= e0 + 0.02 * abs(e0)
 
 
+
+def test_a_shorter_step_creates_no_energy():
+    # A tenth of the default CFL: BK's per-step test alone lets a divergence ten times faster
+    # through, which the density solve turns back into motion; this dam break gained energy
+    # and blew up within 0.8 s. Nothing here can add energy (fixed walls, no forcing).
+    sim = Simulation.from_scene("dam_break", dx=0.05, solver="dfsph", cfl_number=0.02)
+
+    def energy():
+        d = sim.diagnostics()
+        return d["kinetic_energy"] + d["potential_energy"]
+
+    e0 = energy()
+    while sim.time < 1.0:
+        sim.advance(0.05)
+        assert energy() <= e0 + 0.005 * abs(e0), sim.time
+
 def test_the_flow_horizon_backs_off_where_its_aim_is_out_of_reach():
     # With too few iterations to reach the tighter aim, every miss must cut the horizon to a
     # quarter (in steps) or to dt, so an unreachable aim cannot cost max_iterations every step.

@@ -90,8 +90,10 @@ class SimConfig:
     density_tolerance: float = _num(1e-3, 1e-6, 0.1, "1",
                                     "DFSPH: mean compression tolerance of the density solve",)
     divergence_tolerance: float = _num(1e-3, 1e-6, 1.0, "1",
-                                       "DFSPH: tolerance of the divergence solve (per unit dt, "
-                                       "or per flow CFL step with divergence_horizon)")
+                                       "DFSPH: tolerance of the divergence solve, per time "
+                                       "step (a step under the default CFL counts as the "
+                                       "default's) or per flow CFL step with "
+                                       "divergence_horizon")
     divergence_horizon: bool = _flag(True, "DFSPH: measure the divergence error over the flow "
                                      "CFL step, not dt, so a liquid at rest comes to rest")
     max_iterations: int = _num(100, 1, 10000, "1", "DFSPH: iteration limit of each solve",

@@ -106,6 +106,11 @@ SLOW_SPEED_FRACTION = 0.1  # below this fraction of sqrt(2 g H_ref) the liquid i
 PRESSURE_CFL_SHARE = 0.75  # the pressure speed's CFL step as a share of the flow CFL (0.3 h at
                            # the default cfl_number, 0.45 dx / sqrt(g D) at a tank's floor): at
                            # 0.4 h a 22-row tank at rest took 12 divergence iterations a step
+HORIZON_CFL = CFL_FACTOR * 0.25  # the flow horizon is never shorter than the flow CFL step at
+                           # this CFL (the default's): with BK's per-step test a step k times
+                           # shorter lets a divergence k times faster through, which the density
+                           # solve turns back into motion; a dam break at cfl_number 0.02 gained
+                           # energy and blew up within 0.8 s
 REST_SPEED_FRACTION = 0.01 # below this fraction of sqrt(2 g H_ref), speeds no longer tighten
                            # the divergence solve (divergence_horizon)
 EXPLICIT_SHARE = 0.25      # the base artificial viscosity is explicit in steps where it is under
@@ -364,17 +369,20 @@ class DFSPH(Solver):
             self.notices.append(self._convergence_notice(failed))
 
     def divergence_horizon(self, dt: float) -> float:
-        """The time over which the divergence solve's error is measured [s]: dt (BK), or with
-        divergence_horizon the flow CFL step cfl h / |v|max, never shorter than dt, with |v|max
-        at least REST_SPEED_FRACTION of the scene's reference speed sqrt(2 g H_ref), capped
-        after missed aims (AIM_GROWTH). Where the flow limits the step this is dt, BK's
-        per-step test, also in a step cut short (advance() ending on a frame or sample
-        time); where dt_max does (a slow or resting liquid), a per-step test lets a smooth
-        velocity of tolerance x depth / dt pass unseen."""
-        flow = self._flow_step()
-        if not self.fluid.config.divergence_horizon or flow <= self.max_dt():
-            return dt                      # the flow limits the step (a shorter dt included)
-        return min(max(dt, flow), self._aim * dt)
+        """The time over which the divergence solve's error is measured [s], capped after
+        missed aims (AIM_GROWTH): dt x c / cfl with c = max(cfl, HORIZON_CFL), which is dt,
+        BK's per-step test, at the default cfl_number or above, also in a step cut short
+        (advance() ending on a frame or sample time); or with divergence_horizon, where the
+        flow does not limit the step, the flow CFL step c h / |v|max (|v|max at least
+        REST_SPEED_FRACTION of the scene's reference speed sqrt(2 g H_ref)), never shorter
+        than dt. Where dt_max limits the step (a slow or resting liquid), a per-step test lets
+        a smooth velocity of tolerance x depth / dt pass unseen."""
+        # a step under the default CFL is measured as the default's: a smaller cfl_number
+        # never loosens the solve
+        scale = max(1.0, HORIZON_CFL / self.cfl)
+        if not self.fluid.config.divergence_horizon or self._flow_step() <= self.max_dt():
+            return min(dt * scale, self._aim * dt)    # the flow (or BK's test) sets the step
+        return min(max(dt, self._flow_step() * scale), self._aim * dt)
 
     def _rows(self) -> float:
         """The liquid's height in particle rows (lowest to highest particle)."""
