@@ -11,7 +11,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, example, given, settings, strategies as st
 
 from sph_ros.core import ContainerClampWarning, SimConfig, Simulation
 from sph_ros.core.simulation import REBUILD_FIELDS
@@ -123,6 +123,47 @@ def test_resize_accepts_valid_sizes_and_refuses_the_rest_unchanged(sim, width, h
             sim.resize(width, height)
         assert sim.container_target == before
 
+
+
+@pytest.fixture(scope="module")
+def capped():
+    return Simulation.from_scene("tank", dx=0.1, max_container_size=2.5)
+
+
+@FAST
+@given(width=st.floats(min_value=1e-6, max_value=2.5), height=st.floats(min_value=1e-6,
+                                                                         max_value=2.5))
+def test_a_size_clamped_under_a_low_max_side_still_holds_the_liquid(capped, width, height):
+    # the area clamp scales both sides; a side it takes over max_container_size comes back
+    # to it, and the other side must grow to keep the area
+    r = capped.resize(width, height)
+    assert r.width * r.height >= capped.config.min_fill_ratio * capped.n * capped.dx ** 2 * (
+        1 - 1e-12)
+    for side in (r.width, r.height):
+        assert capped.min_side * (1 - 1e-12) <= side <= 2.5
+
+
+SIZES = st.floats(min_value=0.3, max_value=10.0)
+
+
+@FAST
+@given(start=st.tuples(SIZES, SIZES), target=st.tuples(SIZES, SIZES),
+       speed=st.floats(min_value=1e-3, max_value=50.0))
+@example(start=(2.0, 1.5), target=(7.333, 0.3), speed=2.0)
+def test_walls_on_their_way_never_hold_less_area_than_both_ends(start, target, speed):
+    # one wall out, the other in: each at wall_speed on its own, 4 x 3 m to 7.33 x 0.3 m
+    # went through 3.2 x 0.3 m, half the area of either end
+    from sph_ros.core.walls import Container
+    box = Container(*start, wall_speed=speed)
+    box.target = target
+    least = min(start[0] * start[1], target[0] * target[1])
+    dt = 0.05 * max(abs(target[0] - start[0]), abs(target[1] - start[1]), 1e-3) / speed
+    for _ in range(40):
+        box.advance(dt)
+        W, H = box.size
+        assert W * H >= least * (1 - 1e-9)
+        assert max(abs(v) for v in box.velocity) <= speed * (1 + 1e-9)
+    assert box.size == target
 
 @pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
 def test_a_vanishing_speed_of_sound_leaves_every_alpha_finite(solver):

@@ -199,14 +199,20 @@ class Container:
         return self.target != (self.width, self.height)
 
     def velocity_for(self, dt: float):
-        """Velocity of the right and top walls during a step of dt (toward the target, at most
-        wall_speed), without moving them."""
+        """Velocity of the right and top walls during a step of dt, without moving them: along
+        the straight line from the current size to the target, the wall with further to go at
+        wall_speed, so both arrive together. On that line the area never falls below the
+        smaller of its ends' (W H is linear in each side, concave where one side grows and the
+        other shrinks): walls that each went at wall_speed squeezed a liquid that both ends
+        hold into half its area on the way (4 x 3 m to 7.33 x 0.3 m)."""
         if dt <= 0:
             return (0.0, 0.0)
-        step = self.wall_speed * dt
-        dW = min(max(self.target[0] - self.width, -step), step)
-        dH = min(max(self.target[1] - self.height, -step), step)
-        return (dW / dt, dH / dt)
+        dW, dH = self.target[0] - self.width, self.target[1] - self.height
+        far = max(abs(dW), abs(dH))
+        if far == 0.0:
+            return (0.0, 0.0)
+        share = min(1.0, self.wall_speed * dt / far)
+        return (dW * share / dt, dH * share / dt)
 
     def advance(self, dt: float) -> None:
         """Move the right and top walls toward the target by at most wall_speed * dt."""
@@ -241,8 +247,16 @@ def allowed_size(width: float, height: float, *, rest_area: float, min_fill_rati
     if W < min_side or H < min_side:
         reasons.append(f"side below the minimum {min_side:.4g} m")
         W, H = max(W, min_side), max(H, min_side)
-    if W > max_side or H > max_side:
-        W, H = min(W, max_side), min(H, max_side)
+    # a side the scaling took over max_side comes back to it, and the other grows to keep
+    # the area
+    if W > max_side:
+        W, H = max_side, max(H, min_area / max_side)
+    if H > max_side:
+        W, H = max(W, min_area / max_side), max_side
+    if W > max_side or W * H < min_area * (1.0 - 1e-12):
+        raise ValueError(f"container {width:g} x {height:g} m is not allowed: no container "
+                         f"within {max_side:g} m a side holds {min_fill_ratio:g} x the liquid's "
+                         f"rest area ({min_area:.4g} m^2)")
     if reasons:
         return W, H, (f"requested container {width:g} x {height:g} m clamped to {W:.4g} x "
                       f"{H:.4g} m: " + "; ".join(reasons))
