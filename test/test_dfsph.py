@@ -341,6 +341,21 @@ def test_a_very_viscous_liquid_creates_no_energy():
 
 
 
+
+@pytest.mark.parametrize("solver, dx, nu, extra", [
+    ("dfsph", 0.05, 0.3, {}), ("wcsph", 0.1, 1.0, {"sound_speed_factor": 2.0})])
+def test_a_viscous_tank_at_rest_stays_at_rest(solver, dx, nu, extra):
+    # The laminar viscosity's own step limit binds here; at viscous_number h^2 / nu these
+    # tanks started moving at 0.4-0.6 m/s (an unstable explicit viscous step)
+    sim = Simulation.from_scene("tank", dx=dx, solver=solver, viscosity=nu, **extra)
+    rest = 0.01 * math.sqrt(2.0 * sim.config.gravity * 1.0)
+    fastest = 0.0
+    while sim.time < 1.0:
+        sim.advance(0.05)
+        if sim.time > 0.5:
+            fastest = max(fastest, sim.diagnostics()["max_speed"])
+    assert fastest < rest
+
 def test_a_shorter_step_creates_no_energy():
     # A tenth of the default CFL: BK's per-step test alone lets a divergence ten times faster
     # through, which the density solve turns back into motion; this dam break gained energy

@@ -69,7 +69,9 @@ class SimConfig:
                               "symplectic time integrator: kick-drift-kick or symplectic Euler")
     cfl_number: float = _num(0.25, 0.0, 2.0, "1", "CFL factor: dt <= cfl h / (c0 + |v|max)",
                              lo_open=True)
-    viscous_number: float = _num(0.125, 0.0, 2.0, "1", "viscous factor: dt <= f h^2 / nu",
+    viscous_number: float = _num(0.125, 0.0, 2.0, "1",
+                                 "viscous factor: dt <= f h^2 / (2 nu) for the laminar "
+                                 "viscosity, f 8 h / (alpha c0) for the artificial",
                                  lo_open=True)
     force_number: float = _num(0.25, 0.0, 2.0, "1", "force factor: dt <= f sqrt(h / |a|max)",
                                lo_open=True)

@@ -36,6 +36,14 @@ WALL_INSET = 0.25
 # sat 0.0008 m from the wall reached 2 254 m/s in 0.01 s with every density below the guard).
 GUARD_SPEED_FACTOR = 20.0
 
+# The laminar viscosity's explicit step is dt <= LAMINAR_SHARE viscous_number h^2 / nu. It acts
+# on every pair and on a particle's own wall images, whose velocity mirrors its own, so its
+# stable step is shorter than the artificial viscosity's (which acts on approaching pairs):
+# a tank at rest (dx = 0.05 m, nu = 0.3 m^2/s, DFSPH) started moving at 0.4-0.6 m/s with
+# viscous_number 0.11-0.125 alone and stayed at rest at 0.1 and below; at 0.5 x 0.125 the
+# tanks at smoothing_ratio 1, 1.5 and 3 and WCSPH's stay at rest.
+LAMINAR_SHARE = 0.5
+
 # the alpha argument of a pair pass without artificial viscosity (and the unread div argument
 # of a density pass without the divergence)
 _NO_ALPHA = np.zeros(1)
@@ -365,8 +373,9 @@ class Fluid:
             raise Diverged(quantity)
 
     def common_dt_limit(self, vmax: float, amax: float, sound_speed: float) -> float:
-        """CFL h/(c + |v|max + wall speed), force sqrt(h/|a|max), viscous h^2/nu, each times its
-        factor in the config, capped by dt_max. `sound_speed` is 0 for incompressible solvers."""
+        """CFL h/(c + |v|max + wall speed), force sqrt(h/|a|max), viscous LAMINAR_SHARE h^2/nu,
+        each times its factor in the config, capped by dt_max. `sound_speed` is 0 for
+        incompressible solvers."""
         cfg = self.config
         h = cfg.h
         wall = cfg.wall_speed if self.walls.moving else 0.0
@@ -377,5 +386,5 @@ class Fluid:
         if amax > 0.0:
             dt = min(dt, cfg.force_number * math.sqrt(h / amax))
         if cfg.viscosity > 0.0:
-            dt = min(dt, cfg.viscous_number * h * h / cfg.viscosity)
+            dt = min(dt, LAMINAR_SHARE * cfg.viscous_number * h * h / cfg.viscosity)
         return dt
