@@ -74,3 +74,27 @@ def test_one_finite_number_check_for_every_input_path():
                  lambda: Simulation.from_scene("tank", dx=0.1, depth=True)):
         with pytest.raises(ValueError):
             call()
+
+
+@pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
+def test_a_container_too_narrow_for_its_walls_or_too_large_is_refused(solver):
+    # under two neighbour-list radii a particle near both walls of one axis gets an image
+    # across one of them only: a tank 0.15 m wide at dx = 0.05 m ran into its right wall
+    with pytest.raises(ValueError, match=r"container 0\.15 x 1\.5 m is not allowed: each side"):
+        Simulation.from_scene("tank", dx=0.05, width=0.15, solver=solver)
+    with pytest.raises(ValueError, match="max_container_size"):
+        Simulation.from_scene("dam_break", dx=0.05, max_container_size=3.5, solver=solver)
+    sim = Simulation.from_scene("tank", dx=0.05, width=0.35, solver=solver)
+    assert sim.container[0] == 0.35 >= sim.min_side
+
+
+@pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
+@pytest.mark.parametrize("field", ["cfl_number", "force_number", "viscous_number"])
+def test_a_step_factor_at_its_lowest_allowed_value_still_steps(solver, field):
+    # a subnormal factor made dt 0: a division by zero (WCSPH) or 'non-finite velocities'
+    lo, _ = field_spec(field).metadata["range"]
+    sim = Simulation.from_scene("tank", dx=0.1, solver=solver, viscosity=0.1, **{field: lo})
+    sim.step()
+    assert 0.0 < sim.diagnostics()["dt"] < math.inf
+    with pytest.raises(ValueError, match=f"SimConfig.{field}"):
+        SimConfig(**{field: 5e-324})

@@ -182,7 +182,7 @@ def test_motion_commands_are_accepted_exactly_within_the_bounds(vx, vy, w, a, al
     sim.frame.restore(before)
 
 
-_SIM = Simulation.from_scene("tank", dx=0.2, depth=0.4, width=1.0, height=1.0)
+_SIM = Simulation.from_scene("tank", dx=0.1, depth=0.4, width=1.0, height=1.0)
 
 
 @pytest.mark.parametrize("kw,fragment", [

@@ -26,7 +26,7 @@ def twist(t, vx=0.0, vz=0.0, wy=0.0, **other):
 
 @pytest.fixture
 def sim():
-    return Simulation.from_scene("tank", dx=0.2, depth=0.4, width=1.0, height=1.0)
+    return Simulation.from_scene("tank", dx=0.1, depth=0.4, width=1.0, height=1.0)
 
 
 def test_acceleration_comes_from_consecutive_stamps(sim):
@@ -75,7 +75,7 @@ def test_malformed_twists_are_refused_and_change_nothing(field, value):
     sim.frame.restore(before)
 
 
-_SIM = Simulation.from_scene("tank", dx=0.2, depth=0.4, width=1.0, height=1.0)
+_SIM = Simulation.from_scene("tank", dx=0.1, depth=0.4, width=1.0, height=1.0)
 
 
 def test_pose_polygon_cloud_and_poke_share_one_transform(sim):
@@ -116,7 +116,7 @@ def test_recording_plots_the_wall_wrench(tmp_path):
 
     from sph_ros.bridge.rerun_log import RerunLog
     rerun = Path(sys.executable).with_name("rerun")
-    sim = Simulation.from_scene("tank", dx=0.2, depth=0.4, width=1.0, height=1.0)
+    sim = Simulation.from_scene("tank", dx=0.1, depth=0.4, width=1.0, height=1.0)
     sim.set_container_state(angle=0.3)
     path = tmp_path / "motion.rrd"
     log = RerunLog(f"save:{path}", rate=1000.0)

@@ -280,7 +280,7 @@ MUTANTS = [
            "return lo <= v <= hi",
            (PROPS + "::test_parameter_validation_accepts_exactly_the_declared_range",
             PROPS + "::test_simconfig_numbers_accept_exactly_their_range"),
-           "cfl_number = 0 and real_time_factor = 0 accepted (config and node)"),
+           "max_container_speed = 0 and real_time_factor = 0 accepted (config and node)"),
     Mutant("finite-number rule accepts NaN and inf", "input checks",
            "and not isinstance(value, (bool, np.bool_)) and math.isfinite(value))",
            "and not isinstance(value, (bool, np.bool_)))",

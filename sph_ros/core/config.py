@@ -67,14 +67,12 @@ class SimConfig:
                                 "near-pressure stiffness as a multiple of c0^2 (0 = off)")
     integrator: str = _choice("kdk", INTEGRATORS,
                               "symplectic time integrator: kick-drift-kick or symplectic Euler")
-    cfl_number: float = _num(0.25, 0.0, 2.0, "1", "CFL factor: dt <= cfl h / (c0 + |v|max)",
-                             lo_open=True)
-    viscous_number: float = _num(0.125, 0.0, 2.0, "1",
+    # the step factors stop at 1e-6: a subnormal one makes dt 0
+    cfl_number: float = _num(0.25, 1e-6, 2.0, "1", "CFL factor: dt <= cfl h / (c0 + |v|max)")
+    viscous_number: float = _num(0.125, 1e-6, 2.0, "1",
                                  "viscous factor: dt <= f h^2 / (2 nu) for the laminar "
-                                 "viscosity, f 8 h / (alpha c0) for the artificial",
-                                 lo_open=True)
-    force_number: float = _num(0.25, 0.0, 2.0, "1", "force factor: dt <= f sqrt(h / |a|max)",
-                               lo_open=True)
+                                 "viscosity, f 8 h / (alpha c0) for the artificial")
+    force_number: float = _num(0.25, 1e-6, 2.0, "1", "force factor: dt <= f sqrt(h / |a|max)")
     dt_max: float = _num(5e-3, 1e-7, 0.1, "s", "upper bound of the adaptive time step")
     wall_speed: float = _num(2.0, 1e-3, 50.0, "m/s", "speed at which walls travel to a new size")
     max_container_size: float = _num(100.0, 0.1, 1e4, "m", "largest allowed container side")

@@ -60,6 +60,17 @@ __all__ = ["Simulation", "SimulationDiverged", "ContainerClampWarning", "ResizeR
            "Interaction", "REBUILD_FIELDS"]
 
 
+def _check_sides(W: float, H: float, min_side: float, config: SimConfig) -> None:
+    """A container's sides as resize allows them: at least two neighbour-list radii (the walls'
+    images assume no particle is near both of two opposite walls) and at most
+    max_container_size."""
+    if min(W, H) < min_side * (1 - 1e-12) or max(W, H) > config.max_container_size:
+        raise ValueError(f"container {W:g} x {H:g} m is not allowed: each side must be in "
+                         f"[{min_side:.4g}, {config.max_container_size:g}] m (two neighbour-list "
+                         f"radii at dx = {config.dx:g} m, up to SimConfig.max_container_size): a "
+                         f"smaller dx or a larger container fits")
+
+
 class Simulation:
     def __init__(self, config: SimConfig, positions, container, velocities=None):
         positions = np.asarray(positions, dtype=np.float64)
@@ -83,6 +94,7 @@ class Simulation:
         self._pending: list[tuple[str, type]] = []
         solver = solver_class(config.solver)
         self.fluid = Fluid(config, positions, vel, (W, H), solver.verlet_skin)
+        _check_sides(W, H, self.fluid.min_side, config)
         self.wrench_meter = ImpulseMeter()
         self.solver = solver(self.fluid)
         with self._guard():

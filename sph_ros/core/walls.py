@@ -238,7 +238,7 @@ def allowed_size(width: float, height: float, *, rest_area: float, min_fill_rati
     W, H = float(width), float(height)
     reasons = []
     min_area = rest_area * min_fill_ratio
-    if W * H < min_area:
+    if W * H < min_area * (1.0 - 1e-12):      # not where only round-off says so
         # scaled to the smallest area at the same aspect ratio; written without W * H, which
         # underflows to 0 for tiny sides (1e-233 x 2e-313 m divided by zero)
         W, H = math.sqrt(min_area * (W / H)), math.sqrt(min_area * (H / W))
