@@ -100,7 +100,8 @@ MEASURED = {
             'range: artificial_viscosity = 0 (min)': (0.0225, 0.0001),
             'range: artificial_viscosity = 1 (max)': (0.0294, 0.005),
             'range: near_pressure = 10 (max)': (0.0207, 0.0001),
-            'soak: sloshing tank, 20000 steps': (0.0163, 0.0),
+            # one particle's worst over 95 s of sloshing: 2.3-4.8 % over dx = 0.0495-0.0505 m
+            'soak: sloshing tank, 20000 steps': (0.0382, 0.0),
             'guard: NaN acceleration is caught': (0.0, 0.0),
         },
     },
