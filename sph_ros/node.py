@@ -66,6 +66,7 @@ LOADING_S = 3.0
 PROGRESS_S = 10.0
 COMPILE_ESTIMATE = "about 30 s on 2 cores, longer on a busy machine"
 PREPARE_THREAD = "sph_prepare"
+RECORDER_THREAD = "sph_recorder"
 SEEN_SIZES = 64            # size messages remembered to answer each one once
 
 
@@ -103,6 +104,9 @@ class SphSim(Node):
         self.pacer = FramePacer(self._param("frame_rate"), self._param("real_time_factor"))
         self.watch = RealTimeWatch()
         self.recorder = self._open_recorder()
+        if not self.context.ok():   # a signal while the recorder opened (a viewer: seconds)
+            self._close_recorder()
+            raise ExternalShutdownException()
         self.frame_id = self._param("frame_id")
         self.paused = False
         self.counts = {"resizes": 0, "rejected_sizes": 0, "divergences": 0, "clouds": 0}
@@ -191,28 +195,18 @@ class SphSim(Node):
         before the timer starts and the real run still starts at t = 0. It runs on a worker
         thread: the node can say what it is doing, and a signal stops it at once (the kernels
         the worker was compiling are abandoned with the process). Returns (sim, seconds)."""
-        result = {}
-
         def work():
+            sim = build()
             try:
-                sim = build()
-                try:
-                    copy.deepcopy(sim).advance(frame_step)
-                except SimulationDiverged as e:
-                    result["diverged"] = e
-                result["sim"] = sim
-            except BaseException as e:   # handed to the waiting thread, raised there
-                result["error"] = e
+                copy.deepcopy(sim).advance(frame_step)
+            except SimulationDiverged as e:
+                return sim, e
+            return sim, None
 
-        t0 = time.perf_counter()
-        worker = threading.Thread(target=work, name=PREPARE_THREAD, daemon=True)
-        worker.start()
         said = 0.0
-        while worker.is_alive():
-            worker.join(0.05)
-            if not self.context.ok():   # SIGTERM: stop before opening anything
-                raise ExternalShutdownException()
-            waited = time.perf_counter() - t0
+
+        def progress(waited: float) -> None:
+            nonlocal said
             if waited >= LOADING_S and said == 0.0:
                 self.get_logger().info(
                     f"compiling the numba kernels (no usable cache yet): {COMPILE_ESTIMATE}, "
@@ -221,12 +215,37 @@ class SphSim(Node):
             elif said and waited - said >= PROGRESS_S:
                 self.get_logger().info(f"still compiling ({waited:.0f} s so far)")
                 said = waited
+
+        t0 = time.perf_counter()
+        sim, diverged = self._watched(work, PREPARE_THREAD, progress)
+        if diverged:
+            self.get_logger().warning(f"warm-up frame diverged ({diverged}); continuing")
+        return sim, time.perf_counter() - t0
+
+    def _watched(self, work, name: str, progress=None):
+        """work() on a worker thread while this one watches for a signal, which stops the wait
+        at once (ExternalShutdownException; the worker is abandoned with the process). Returns
+        what work() returned or raises what it raised; progress(seconds) is called meanwhile."""
+        result = {}
+
+        def run():
+            try:
+                result["value"] = work()
+            except BaseException as e:   # handed to the waiting thread, raised there
+                result["error"] = e
+
+        t0 = time.perf_counter()
+        worker = threading.Thread(target=run, name=name, daemon=True)
+        worker.start()
+        while worker.is_alive():
+            worker.join(0.05)
+            if not self.context.ok():   # a signal: stop before opening anything more
+                raise ExternalShutdownException()
+            if progress is not None:
+                progress(time.perf_counter() - t0)
         if "error" in result:
             raise result["error"]
-        if "diverged" in result:
-            self.get_logger().warning(f"warm-up frame diverged ({result['diverged']}); "
-                                      "continuing")
-        return result["sim"], time.perf_counter() - t0
+        return result["value"]
 
     def _check_sink(self) -> str:
         """The rerun sink to open: a file that cannot be written is a start-up error (nothing
@@ -242,7 +261,13 @@ class SphSim(Node):
         return sink
 
     def _open_recorder(self) -> RerunLog:
-        return RerunLog(self._sink, self._param("rerun_rate"))
+        """Opening waits for a viewer (seconds when none answers), so a signal stops the wait."""
+        def work():
+            recorder = RerunLog(self._sink, self._param("rerun_rate"))
+            if not self.context.ok():   # abandoned by the signal: closed, not dropped
+                recorder.close()
+            return recorder
+        return self._watched(work, RECORDER_THREAD)
 
     # ---- frames -----------------------------------------------------------------------------
     @_tolerates_shutdown
@@ -482,9 +507,14 @@ class SphSim(Node):
 
     # ---- shutdown ---------------------------------------------------------------------------
     def destroy_node(self) -> None:
-        if self.recorder is not None:   # finalise the recording, even after ROS shut down
-            self.recorder.close()
+        self._close_recorder()   # finalise the recording, even after ROS shut down
         super().destroy_node()
+
+    def _close_recorder(self) -> None:
+        if self.recorder is not None:
+            problem = self.recorder.close()
+            if problem:
+                self.get_logger().warning(problem)
 
 
 def _size_text(size) -> str:
@@ -596,6 +626,10 @@ def main(args=None) -> int:
             except StartupError as e:
                 print(f"sph_node: {e}", file=sys.stderr)
                 return 2
+            except _rclpy.RCLError:   # a signal between its last check and a publisher
+                if rclpy.ok():
+                    raise
+                raise ExternalShutdownException() from None
             with node:
                 try:
                     rclpy.spin(node)
@@ -610,7 +644,8 @@ def main(args=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     if node is None:
-        print("sph_node: stopped while preparing the solver; nothing was recorded")
+        print("sph_node: stopped while starting (preparing the solver or opening the "
+              "recording); nothing was recorded")
     elif node.recorder is not None and node.recorder.kind == "save":
         print(f"sph_node: recording finalised in {node.recorder.target}")
     return 0

@@ -294,6 +294,16 @@ def test_recording_is_finalised_and_verifies(tmp_path, sim):
     assert out.returncode == 0, out.stdout + out.stderr
 
 
+def test_closing_a_recording_no_viewer_receives_warns_instead_of_raising(sim):
+    log = RerunLog("connect:rerun+http://127.0.0.1:9/proxy", rate=1000.0)   # nobody on port 9
+    assert log.log(sim, sim.diagnostics())
+    t0 = time.monotonic()
+    problem = log.close()
+    assert time.monotonic() - t0 < 3.0
+    assert "not delivered" in problem and "127.0.0.1:9" in problem
+    assert log.close() is None
+
+
 def test_rerun_rate_limits_logging_in_simulated_time(tmp_path, sim):
     log = RerunLog(f"save:{tmp_path / 'rate.rrd'}", rate=10.0)
     logged = []

@@ -152,3 +152,36 @@ def test_tools_explain_themselves():
         out = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True,
                              text=True, timeout=60, env=ros_env(0))
         assert out.returncode == 0 and "usage:" in out.stdout, out.stderr
+
+
+NO_VIEWER = "rerun:=connect:rerun+http://127.0.0.1:9/proxy"   # nothing listens on port 9
+
+
+def wait_for(log: Path, text: str, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if text in log.read_text():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+@pytest.mark.parametrize("when, expect", [
+    ("solver ready in", "nothing was recorded"),   # while the recorder tries to connect
+    ("particles, dx =", "")])   # running
+def test_a_signal_with_no_viewer_to_connect_to_stops_at_once(tmp_path, ros_domain_id, when,
+                                                             expect):
+    log = tmp_path / "node.log"
+    cmd = [sys.executable, "-m", "sph_ros.node", "--ros-args", *NODE_ARGS, "-p", NO_VIEWER]
+    proc = subprocess.Popen(cmd, env=ros_env(ros_domain_id), stdout=log.open("w"),
+                            stderr=subprocess.STDOUT, cwd=tmp_path)
+    try:
+        assert wait_for(log, when, 60), log.read_text()
+        t0 = time.monotonic()
+        text = stop(proc, signal.SIGINT, log)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0 and "Traceback" not in text, text
+    assert expect in text, text
+    assert time.monotonic() - t0 < 4.0, text

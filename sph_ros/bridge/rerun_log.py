@@ -22,6 +22,15 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+# Seconds close() waits for what is queued to reach its sink: a file takes milliseconds; a
+# viewer that is not there would hold a Ctrl-C for as long as the wait (rerun's own default
+# waits for ever).
+FLUSH_WAIT = {"save": 10.0, "spawn": 1.0, "connect": 1.0}
+# Streams to a viewer, closed: disconnecting (or dropping) one whose viewer never answered
+# blocks the process, holding the GIL, for rerun's 5 s final connection attempt; they are kept
+# here instead, and go with the process.
+_LET_GO = []
+
 # viridis at five stops: slow = dark blue, fast = yellow
 _STOPS = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]],
                   dtype=np.float64)
@@ -123,6 +132,13 @@ class RerunLog:
         if self.kind == "off":
             return
         self.rec = rr.RecordingStream(application_id)
+        try:
+            self._open(arg)
+        except BaseException:   # e.g. Ctrl-C while a viewer is being waited for
+            self.close()
+            raise
+
+    def _open(self, arg: str | None) -> None:
         bp = blueprint()
         if self.kind == "save":
             self.rec.save(arg, default_blueprint=bp)
@@ -185,9 +201,21 @@ class RerunLog:
         if self.rec is not None:
             self.rec.log("events", rr.TextLog(text, level=level))
 
-    def close(self) -> None:
-        """Flush and finalise (an .rrd gets its footer, so `rerun rrd verify` passes)."""
-        if self.rec is not None:
-            rec, self.rec = self.rec, None
-            rec.flush(timeout_sec=10.0)
+    def close(self) -> str | None:
+        """Flush and finalise (an .rrd gets its footer, so `rerun rrd verify` passes). Never
+        raises and never waits long for a viewer: returns what could not be delivered (None
+        when everything was)."""
+        if self.rec is None:
+            return None
+        rec, self.rec = self.rec, None
+        problem = None
+        try:
+            rec.flush(timeout_sec=FLUSH_WAIT[self.kind])
+        except RuntimeError as e:
+            problem = (f"rerun {self.describe()}: some logs were not delivered within "
+                       f"{FLUSH_WAIT[self.kind]:g} s ({e})")
+        if self.kind == "save":
             rec.disconnect()
+        else:
+            _LET_GO.append(rec)
+        return problem
