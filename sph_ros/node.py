@@ -98,7 +98,10 @@ class SphSim(Node):
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
         frame_step = self._param("real_time_factor") / self._param("frame_rate")
-        self.sim, self.warm_up_s = self._prepare(self._build_simulation, frame_step)
+        try:
+            self.sim, self.warm_up_s = self._prepare(self._build_simulation, frame_step)
+        except ValueError as e:
+            raise StartupError(f"the parameters do not build a scene: {e}") from None
         self.get_logger().info(f"solver ready in {self.warm_up_s:.1f} s (scene built, numba "
                                "kernels loaded or compiled, one frame run)")
         self.pacer = FramePacer(self._param("frame_rate"), self._param("real_time_factor"))

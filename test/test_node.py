@@ -17,7 +17,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from sph_ros.bridge import qos
 from sph_ros.bridge.pointcloud import read_cloud
-from sph_ros.node import SphSim
+from sph_ros.node import SphSim, StartupError
 
 pytestmark = pytest.mark.timeout(90)
 
@@ -285,17 +285,29 @@ def test_pause_step_and_reset(ros):
     assert node.sim.dx == 0.08 and node.sim.n > 200 and node.sim.time < 0.1
 
 
-def test_a_reset_that_cannot_build_changes_nothing(ros):
+UNBUILDABLE = [   # parameters that pass their checks but build no scene
+    {"scene": "dam_break", "container_width": 0.5},   # a 1 m wide column in a 0.5 m container
+    {"container_height": 0.5}]                        # 1 m of tank liquid under a 0.5 m lid
+
+
+@pytest.mark.parametrize("params", UNBUILDABLE)
+def test_a_reset_that_cannot_build_changes_nothing(ros, params):
     node = ros.sim_node()
     reset, _, _ = services(ros, node)
-    # a 1 m wide dam-break column does not fit a 0.5 m container
-    assert all(r.successful for r in node.set_parameters([
-        Parameter("scene", value="dam_break"), Parameter("container_width", value=0.5)]))
+    assert all(r.successful for r in node.set_parameters(
+        [Parameter(k, value=v) for k, v in params.items()]))
     sim = node.sim
     r = ros.call(reset, Trigger.Request())
     assert not r.success and "nothing changed" in r.message
+    assert "container" in r.message   # and why
     assert node.sim is sim and sim.scene == "tank"
     ros.spin_frames(node, 2)   # and it keeps running
+
+
+@pytest.mark.parametrize("params", UNBUILDABLE)
+def test_start_up_parameters_that_build_no_scene_are_a_start_up_error(ros, params):
+    with pytest.raises(StartupError, match="do not build a scene"):
+        ros.sim_node(**params)
 
 
 # ---- parameters ----------------------------------------------------------------------------
