@@ -38,7 +38,6 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
-from rclpy.utilities import remove_ros_args
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
@@ -50,7 +49,8 @@ from sph_ros.bridge.diagnostics import diagnostic_array
 from sph_ros.bridge.motion import (MotionCommands, cloud_arrays, poke_point, pose_message,
                                    world_polygon, wrench_message)
 from sph_ros.bridge.pacing import FramePacer
-from sph_ros.bridge.parameters import PARAMS_FILE, SIM_FIELDS, SPECS, ros_type_name
+from sph_ros.bridge.parameters import (PARAMS_FILE, SIM_FIELDS, SPECS, ros_type_name,
+                                      without_ros_args)
 from sph_ros.bridge.pointcloud import NonFiniteCloud, make_cloud
 from sph_ros.bridge.rerun_log import RerunLog, SinkUnavailable, check_sink, parse_sink
 from sph_ros.bridge.pacing import RealTimeWatch
@@ -596,7 +596,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def parse_arguments(argv: list[str]):
     """The node's own options (outside the ROS arguments) and the arguments for rclpy.init."""
-    opts, unknown = build_parser().parse_known_args(remove_ros_args(argv)[1:])
+    opts, unknown = build_parser().parse_known_args(_without_ros_args(argv)[1:])
     if unknown:
         raise StartupError(f"unknown option(s) {' '.join(unknown)}; see sph_node --help")
     ros_args = list(argv)
@@ -604,7 +604,15 @@ def parse_arguments(argv: list[str]):
         if not os.path.isfile(opts.params_file):
             raise StartupError(f"--params-file {opts.params_file}: no such file")
         ros_args += ["--ros-args", "--params-file", opts.params_file]
+        _without_ros_args(ros_args)   # the file parses, or rclpy.init would fail on it
     return opts, ros_args
+
+
+def _without_ros_args(argv: list[str]) -> list[str]:
+    try:
+        return without_ros_args(argv)
+    except ValueError as e:
+        raise StartupError(str(e)) from None
 
 
 def main(args=None) -> int:

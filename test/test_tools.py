@@ -52,6 +52,10 @@ USER_ERRORS = [   # (module, arguments, words the one line must hold)
     ("sph_ros.node", ["--ros-args", "-p", "rerun:=save:/nonexistent/x.rrd"],
      ["/nonexistent", "does not exist"]),
     ("sph_ros.node", ["--bogus"], ["--bogus", "--help"]),
+    ("sph_ros.node", ["--ros-args", "-p"], ["trailing -p", "-p NAME:=VALUE"]),
+    ("sph_ros.node", ["--ros-args", "-p", "rerun:=save:test"], ["save:test", "folder",
+                                                                 "test/run.rrd"]),
+    ("sph_ros.cli.listen", ["--ros-args", "-p"], ["trailing -p", "-p NAME:=VALUE"]),
     ("sph_ros.node", ["--ros-args", "-p", "scene:=tank", "-p", "dx:=0.1", "-p",
                       "container_height:=0.5"], ["do not build a scene", "[0, 2] x [0, 0.5] m"]),
     ("sph_ros.node", ["--ros-args", "-p", "container_width:=0.5"], ["do not build a scene"]),
@@ -95,6 +99,15 @@ def test_every_user_error_is_one_line_and_exit_2():
                 proc.kill()
                 proc.wait()
     assert not failures, "\n".join(failures)
+
+
+def test_a_parameter_file_that_is_not_yaml_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("sph_sim:\n  ros__parameters:\n    dx: [0.1\n")   # an unclosed list
+    out = tool("sph_ros.node", "--params-file", str(bad))
+    lines = (out.stdout + out.stderr).strip().splitlines()
+    assert out.returncode == 2 and len(lines) == 1, out.stdout + out.stderr
+    assert str(bad) in lines[0] and "line 3" in lines[0] and "--params-file FILE" in lines[0]
 
 
 def test_the_parameter_file_ships_inside_the_package_and_holds_the_defaults():

@@ -12,12 +12,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType)
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.utilities import remove_ros_args
 
 from sph_ros.bridge.rerun_log import parse_sink
 from sph_ros.core import SCENES, SimConfig
@@ -188,3 +191,16 @@ def markdown_table() -> str:
         cells = (f"`{s.name}`", f"`{s.default!r}`", s.describe_range(), s.when, s.doc)
         rows.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     return "\n".join(rows)
+
+
+ROS_ARGS_HELP = "expected --ros-args -p NAME:=VALUE or --params-file FILE (a ROS parameter YAML)"
+
+
+def without_ros_args(argv: list[str]) -> list[str]:
+    """argv without its ROS arguments; ValueError, in one line, when rcl cannot parse them (a
+    flag with nothing after it, a parameter file that is not valid YAML)."""
+    try:
+        return remove_ros_args(argv)
+    except _rclpy.RCLError as e:
+        text = re.sub(r",? at \S+:\d+", "", str(e)).replace("Failed to parse ROS arguments: ", "")
+        raise ValueError(f"bad ROS arguments: {text.rstrip('.')}; {ROS_ARGS_HELP}") from None

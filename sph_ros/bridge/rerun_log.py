@@ -69,6 +69,9 @@ def check_sink(kind: str, arg: str | None) -> None:
                               "none (DISPLAY and WAYLAND_DISPLAY unset): use save:PATH and "
                               "sph_render or `rerun PATH` where there is a display")
     if kind == "save":
+        if os.path.isdir(arg):
+            raise SinkUnavailable(f"rerun = save:{arg} is a folder: expected a file path, "
+                                  f"such as save:{os.path.join(arg, 'run.rrd')}")
         folder = os.path.dirname(os.path.abspath(arg))
         if not os.path.isdir(folder):
             raise SinkUnavailable(f"rerun = save:{arg}: folder {folder} does not exist")

@@ -11,14 +11,18 @@ import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.utilities import remove_ros_args
+
+from sph_ros.bridge.parameters import without_ros_args
 
 
 def parse_options(parser: argparse.ArgumentParser, args) -> argparse.Namespace:
     """The tool's own options from `args` (default sys.argv, program name first), without the
     ROS arguments, which rclpy.init receives untouched."""
     argv = sys.argv if args is None else list(args)
-    return parser.parse_args(remove_ros_args(argv)[1:])
+    try:
+        return parser.parse_args(without_ros_args(argv)[1:])
+    except ValueError as e:
+        parser.error(str(e))
 
 
 def spin_until(executor, done, timeout: float, poll: float = 0.05) -> bool:
