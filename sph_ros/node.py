@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import difflib
 import functools
 import os
 import sys
@@ -177,8 +178,22 @@ class SphSim(Node):
                                    ignore_override=True)
         # rclpy checks types and closed ranges on declare; choices and open bounds are ours
         reasons += [r for r in (s.check(self._param(s.name)) for s in SPECS.values()) if r]
+        reasons += self._unknown_overrides()
         if reasons:
             raise StartupError("; ".join(reasons))
+
+    def _unknown_overrides(self) -> list[str]:
+        """A reason for each -p NAME:=VALUE (or parameter file entry) that names no parameter:
+        a misspelt name would otherwise be ignored without a word."""
+        reasons = []
+        for name in self._parameter_overrides:   # rclpy keeps those for this node there
+            if self.has_parameter(name) or name.startswith("qos_overrides."):
+                continue
+            close = difflib.get_close_matches(name, list(SPECS), n=3, cutoff=0.6)
+            hint = f"did you mean {' or '.join(close)}?" if close else \
+                "sph_node --help lists the parameters"
+            reasons.append(f"{name} is not a parameter of {self.get_name()} ({hint})")
+        return reasons
 
     def _build_simulation(self) -> Simulation:
         """A fresh simulation from the current parameters (ValueError if they do not fit)."""

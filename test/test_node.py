@@ -304,6 +304,12 @@ def test_a_reset_that_cannot_build_changes_nothing(ros, params):
     ros.spin_frames(node, 2)   # and it keeps running
 
 
+def test_a_misspelt_parameter_is_a_start_up_error_naming_the_closest_ones(ros):
+    with pytest.raises(StartupError, match=r"gravty is not a parameter of sph_sim \(did you "
+                                           r"mean gravity\?\)"):
+        ros.sim_node(gravty=3.0)
+
+
 @pytest.mark.parametrize("params", UNBUILDABLE)
 def test_start_up_parameters_that_build_no_scene_are_a_start_up_error(ros, params):
     with pytest.raises(StartupError, match="do not build a scene"):

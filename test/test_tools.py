@@ -52,6 +52,7 @@ USER_ERRORS = [   # (module, arguments, words the one line must hold)
     ("sph_ros.node", ["--ros-args", "-p", "rerun:=save:/nonexistent/x.rrd"],
      ["/nonexistent", "does not exist"]),
     ("sph_ros.node", ["--bogus"], ["--bogus", "--help"]),
+    ("sph_ros.node", ["--ros-args", "-p", "frame_rte:=30.0"], ["frame_rte", "frame_rate"]),
     ("sph_ros.node", ["--ros-args", "-p"], ["trailing -p", "-p NAME:=VALUE"]),
     ("sph_ros.node", ["--ros-args", "-p", "rerun:=save:test"], ["save:test", "folder",
                                                                  "test/run.rrd"]),
