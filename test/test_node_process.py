@@ -185,3 +185,20 @@ def test_a_signal_with_no_viewer_to_connect_to_stops_at_once(tmp_path, ros_domai
     assert proc.returncode == 0 and "Traceback" not in text, text
     assert expect in text, text
     assert time.monotonic() - t0 < 4.0, text
+
+
+def test_sph_demo_stopped_by_sigterm_prints_its_summary_and_exits_0(tmp_path, ros_domain_id):
+    recording, log = tmp_path / "demo.rrd", tmp_path / "demo.log"
+    cmd = [sys.executable, "-m", "sph_ros.cli.demo", "--scene", "tank", "--dx", "0.1",
+           "--duration", "60", "--output", str(recording)]
+    proc = subprocess.Popen(cmd, env=ros_env(ros_domain_id), stdout=log.open("w"),
+                            stderr=subprocess.STDOUT, cwd=tmp_path)
+    try:
+        assert wait_for(log, "  simulated ", 60), log.read_text()
+        text = stop(proc, signal.SIGTERM, log)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0 and "Traceback" not in text, text
+    assert "stopped by a signal" in text and "sph_demo: tank, 200 particles" in text, text
+    verify(recording)

@@ -15,6 +15,7 @@ import time
 import rclpy
 from geometry_msgs.msg import TwistStamped, Vector3
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -132,9 +133,20 @@ class TrayScript(Node):
 
 
 def run(sim_node: SphSim, executor, duration: float) -> float:
+    """Spin until `duration` simulated seconds, or until a signal (SIGTERM) shuts ROS down;
+    returns the wall seconds taken."""
     began = last_report = time.monotonic()
     while sim_node.sim.time < duration:
-        executor.spin_once(timeout_sec=0.05)
+        try:
+            executor.spin_once(timeout_sec=0.05)
+        except (_rclpy.RCLError, RuntimeError, ExternalShutdownException):
+            # the executor fails to wait (RCLError) or to take once the context is shut
+            # down, as in sph_node's main(); that ends the run, it is no error
+            if sim_node.context.ok():
+                raise
+            print(f"  stopped by a signal at {sim_node.sim.time:.2f} / {duration:g} simulated s",
+                  flush=True)
+            break
         now = time.monotonic()
         if now - last_report >= 2.0:
             last_report = now
