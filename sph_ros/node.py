@@ -45,7 +45,7 @@ from std_msgs.msg import Header
 from std_srvs.srv import SetBool, Trigger
 
 from sph_ros.bridge import qos
-from sph_ros.bridge.container import apply_size, check_size_message
+from sph_ros.bridge.container import apply_size, check_fits, check_size_message
 from sph_ros.bridge.diagnostics import diagnostic_array
 from sph_ros.bridge.motion import (MotionCommands, cloud_arrays, poke_point, pose_message,
                                    world_polygon, wrench_message)
@@ -384,16 +384,19 @@ class SphSim(Node):
 
     # ---- container size ---------------------------------------------------------------------
     def _on_container_size(self, msg: Vector3, info) -> None:
-        # only cheap checks here; the newest valid size is applied once, on the next frame
+        # the newest valid size is applied once, on the next frame; a refused one leaves it
         key = _message_key(info)
         if key is not None:
             if key in self._seen_sizes:   # the same sample through the other subscription
                 return
             self._seen_sizes.append(key)
         try:
-            self._pending_size = check_size_message(msg, self.sim.config.max_container_size)
+            size = check_size_message(msg, self.sim.config.max_container_size)
+            check_fits(self.sim, *size)
         except ValueError as e:
             self._reject(str(e))
+            return
+        self._pending_size = size
 
     def _reject(self, reason: str) -> None:
         self.counts["rejected_sizes"] += 1

@@ -140,6 +140,20 @@ def test_a_latched_request_is_answered_once_though_both_subscriptions_get_it(ros
     assert node.counts["resizes"] == 1
 
 
+def test_a_refused_size_does_not_displace_a_valid_one_waiting_for_the_frame(ros):
+    node = ros.sim_node(frame_rate=1.0)   # a second between frames: both arrive in one
+    pub = size_publisher(ros, node)
+    ros.spin_frames(node, 1, timeout=5)
+    pub.publish(Vector3(x=1.6, y=1.5))    # holds the 2 x 1 m of liquid
+    ros.spin_until(lambda: False, timeout=0.2)   # taken (the reader keeps only the newest)
+    pub.publish(Vector3(x=0.5, y=0.5))    # finite and positive, but too small for it
+    assert ros.spin_until(lambda: node.counts["rejected_sizes"] == 1, timeout=0.4)
+    assert node.pacer.frames == 1         # both within one frame
+    ros.spin_frames(node, 2, timeout=5)
+    assert node.sim.container_target == (1.6, 1.5)
+    assert node.counts["resizes"] == 1 and node.counts["rejected_sizes"] == 1
+
+
 def test_container_topic_follows_the_walls(ros):
     node = ros.sim_node()
     got = []

@@ -1,9 +1,11 @@
 """The container on the wire: incoming size requests and the outgoing wall outline.
 
 A request is checked in two stages. `check_size_message` needs nothing but the message and the
-largest allowed side, so the subscription can refuse garbage at once; `apply_size` then asks the
-simulation, which knows the liquid's area and clamps sizes too small to hold it. The node refuses
-a size the simulation would clamp (rather than silently moving the walls somewhere else).
+largest allowed side; `check_fits` then asks the simulation, which knows the liquid's area and
+clamps sizes too small to hold it. The node refuses a size the simulation would clamp (rather
+than silently moving the walls somewhere else); its subscription runs both, so a refused
+request never displaces a valid one waiting for the next frame, and `apply_size` runs the
+second again when the frame applies it (the parameters may have changed in between).
 """
 from __future__ import annotations
 
@@ -25,13 +27,18 @@ def check_size_message(msg: Vector3, max_side: float) -> tuple[float, float]:
     return float(size[0]), float(size[1])
 
 
-def apply_size(sim, width: float, height: float):
-    """Send the walls to (width, height), or raise ValueError and leave the target unchanged
-    when the simulation refuses the size or would have to clamp it."""
+def check_fits(sim, width: float, height: float) -> None:
+    """ValueError when the simulation refuses (width, height) or would have to clamp it."""
     allowed = sim.allowed_size(width, height)
     if allowed.clamped:
         raise ValueError(f"container {width:g} x {height:g} m is too small (the simulation "
                          f"would clamp it: {allowed.clamped})")
+
+
+def apply_size(sim, width: float, height: float):
+    """Send the walls to (width, height), or raise ValueError and leave the target unchanged
+    when the simulation refuses the size or would have to clamp it."""
+    check_fits(sim, width, height)
     return sim.resize(width, height)
 
 
