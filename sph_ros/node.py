@@ -417,12 +417,20 @@ class SphSim(Node):
     def _on_poke(self, msg: PointStamped) -> None:
         try:
             x, y = poke_point(self.sim, msg, self.frame_id)
-            self.sim.set_interaction(x, y, self._param("poke_radius"),
-                                     -self._param("poke_strength"))
+            self.sim.set_interaction(x, y, self._poke_radius(), -self._param("poke_strength"))
         except ValueError as e:
             self.get_logger().warning(f"poke rejected: {e}", throttle_duration_sec=WARN_THROTTLE)
             return
         self._poke_until = self._now() + self._param("poke_timeout")
+
+    def _poke_radius(self) -> float:
+        """poke_radius, at most max_container_size (the largest reach the simulation takes)."""
+        radius, largest = self._param("poke_radius"), self.sim.config.max_container_size
+        if radius > largest:
+            self.get_logger().warning(
+                f"poke_radius {radius:g} m exceeds max_container_size {largest:g} m: poking "
+                f"with {largest:g} m", throttle_duration_sec=WARN_THROTTLE)
+        return min(radius, largest)
 
     # ---- services ---------------------------------------------------------------------------
     def _on_reset(self, request, response):

@@ -41,6 +41,17 @@ def test_poke_acts_while_it_arrives_and_stops_after_its_timeout(ros):
     assert node.sim.interaction is None
 
 
+def test_a_poke_radius_above_max_container_size_pokes_with_that(ros):
+    node = ros.sim_node(poke_radius=500.0)        # allowed: (0, 10000] m
+    pub = ros.helper().create_publisher(PointStamped, "poke", 10)
+    assert ros.spin_until(lambda: pub.get_subscription_count() > 0)
+    msg = PointStamped()
+    msg.point.x, msg.point.z = 0.5, 0.5
+    pub.publish(msg)
+    assert ros.spin_until(lambda: node.sim.interaction is not None)
+    assert node.sim.interaction.radius == node.sim.config.max_container_size == 100.0
+
+
 def test_malformed_twists_change_nothing(ros):
     node = ros.sim_node()
     pub = ros.helper().create_publisher(TwistStamped, "container_motion", 10)

@@ -169,7 +169,8 @@ MOTION_PARAMS = (
     ParamSpec("container_depth", 1.0, "depth of the container across the plane; the wrench "
               "is the 2-D one per metre times this", "live", range=(0.0, 1e3), unit="m",
               lo_open=True),
-    ParamSpec("poke_radius", 0.2, "radius of the poke's reach", "live", range=(0.0, 1e4),
+    ParamSpec("poke_radius", 0.2, "radius of the poke's reach (at most max_container_size: "
+              "a larger one pokes with that)", "live", range=(0.0, 1e4),
               unit="m", lo_open=True),
     ParamSpec("poke_strength", 50.0, "acceleration at the poke's centre (> 0 pushes the liquid "
               "away, < 0 draws it in)", "live", range=(-1e4, 1e4), unit="m/s^2"),
