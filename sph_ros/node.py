@@ -113,6 +113,7 @@ class SphSim(Node):
             raise ExternalShutdownException()
         self.frame_id = self._param("frame_id")
         self.paused = False
+        self._halted = False            # paused by a rebuild that failed: ~/reset resumes
         self.counts = {"resizes": 0, "rejected_sizes": 0, "divergences": 0, "clouds": 0}
         self._pending_size = None       # newest valid request, applied once per frame
         self._pending_config = {}       # live SimConfig changes for the next frame
@@ -309,9 +310,10 @@ class SphSim(Node):
             try:
                 self._replace_simulation(self._build_simulation())
             except ValueError as why:   # parameters changed since start no longer build
-                self.paused = True
+                self.paused = self._halted = True
                 self.get_logger().error(f"cannot rebuild ({why}); paused at the last good "
-                                        "state: fix the parameters and call ~/reset")
+                                        "state: fix the parameters and call ~/reset, which "
+                                        "runs it again")
             return 0.0
         return self.pacer.sim_step
 
@@ -442,14 +444,18 @@ class SphSim(Node):
         self.recorder.note(f"reset: {sim.scene}, {sim.n} particles, dx = {sim.dx:g} m")
         self._replace_simulation(sim)
         self._publish_frame()
+        resumed, self._halted = self._halted, False
+        self.paused = self.paused and not resumed
         response.success = True
         response.message = (f"{sim.scene} rebuilt: {sim.n} particles, dx = {sim.dx:g} m, "
-                            f"{sim.config.solver}, container {_size_text(sim.container)}")
+                            f"{sim.config.solver}, container {_size_text(sim.container)}"
+                            f"{', running again' if resumed else ''}"
+                            f"{', paused (~/pause false runs it)' if self.paused else ''}")
         self.get_logger().info(response.message)
         return response
 
     def _on_pause(self, request, response):
-        self.paused = bool(request.data)
+        self.paused, self._halted = bool(request.data), False
         response.success = True
         response.message = f"{'paused' if self.paused else 'running'} at t = {self.sim.time:.4f} s"
         return response

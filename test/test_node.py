@@ -330,6 +330,27 @@ def test_start_up_parameters_that_build_no_scene_are_a_start_up_error(ros, param
         ros.sim_node(**params)
 
 
+def test_a_reset_after_a_rebuild_that_failed_runs_the_simulation_again(ros):
+    node = ros.sim_node()
+    reset, _, _ = services(ros, node)
+    assert all(r.successful for r in node.set_parameters(
+        [Parameter(k, value=v) for k, v in UNBUILDABLE[0].items()]))
+    node.sim.particles.vel[3] = np.nan   # diverges; its rebuild cannot build
+    assert ros.spin_until(lambda: node.counts["divergences"] == 1)
+    assert node.paused
+    assert all(r.successful for r in node.set_parameters([
+        Parameter("scene", value="tank"), Parameter("container_width", value=0.0)]))
+    r = ros.call(reset, Trigger.Request())
+    assert r.success and "running again" in r.message, r.message
+    t = node.sim.time
+    ros.spin_frames(node, 3)
+    assert node.sim.time > t and not node.paused
+    _, pause, _ = services(ros, node)
+    assert ros.call(pause, SetBool.Request(data=True)).success
+    r = ros.call(reset, Trigger.Request())   # paused by the user: stays paused, and says so
+    assert r.success and node.paused and "~/pause false" in r.message, r.message
+
+
 # ---- parameters ----------------------------------------------------------------------------
 @pytest.mark.parametrize("name, value, why", [
     ("dx", 5.0, "range"), ("dx", "fine", "type"), ("max_iterations", 5.5, "type"),
