@@ -87,6 +87,22 @@ def test_sph_render_draws_a_strip_and_frames_without_a_display(recording, tmp_pa
     assert sorted(p.name for p in frames.iterdir()) == [f"frame_{k:04d}.png" for k in range(3)]
 
 
+def test_sph_render_refuses_a_file_that_is_not_a_whole_recording_in_one_line(recording,
+                                                                             tmp_path):
+    path, _ = recording
+    garbage, cut = tmp_path / "garbage.rrd", tmp_path / "cut.rrd"
+    garbage.write_text("garbage\n")
+    data = path.read_bytes()
+    cut.write_bytes(data[:len(data) - 100])   # the end of the last message missing
+    for bad in (garbage, cut):
+        out = subprocess.run([sys.executable, "-m", "sph_ros.cli.render", str(bad), "--strip",
+                              str(tmp_path / "x.png")], capture_output=True, text=True,
+                             timeout=90, env=headless_env())
+        lines = (out.stdout + out.stderr).strip().splitlines()
+        assert out.returncode == 2 and len(lines) == 1, out.stdout + out.stderr
+        assert str(bad) in lines[0] and "not a readable .rrd" in lines[0]
+
+
 def test_the_experiment_front_is_martin_and_moyce_at_their_own_points():
     a, g = 0.5, 9.81
     for T, Z in experiments.COLUMN_225_IN[2:5]:

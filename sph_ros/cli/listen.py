@@ -13,7 +13,7 @@ from sensor_msgs.msg import PointCloud2
 
 from sph_ros.bridge import qos
 from sph_ros.bridge.pointcloud import read_cloud
-from sph_ros.cli.options import ToolParser, non_negative, positive
+from sph_ros.cli.options import ToolParser, non_negative, non_negative_int, positive
 from sph_ros.cli.rostools import parse_options, run_node_tool
 
 
@@ -23,8 +23,8 @@ def build_parser() -> argparse.ArgumentParser:
                                        "--ros-args -r particles:=/sim/particles")
     p.add_argument("--period", type=positive, default=1.0, metavar="SECONDS",
                    help="seconds between report lines (default: 1)")
-    p.add_argument("--count", type=int, default=0, metavar="K",
-                   help="exit after K reports with data (default: run until Ctrl-C)")
+    p.add_argument("--count", type=non_negative_int, default=0, metavar="K",
+                   help="exit after K reports with data, >= 0 (default: 0, run until Ctrl-C)")
     p.add_argument("--timeout", type=non_negative, default=0.0, metavar="SECONDS",
                    help="give up (exit 1) if no cloud arrived within this time (default: never)")
     return p

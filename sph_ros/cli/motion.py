@@ -16,7 +16,7 @@ import time
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rclpy.node import Node
 
-from sph_ros.cli.options import ToolParser, finite, positive
+from sph_ros.cli.options import ToolParser, finite, non_negative, positive
 from sph_ros.cli.rostools import parse_options, run_node_tool, spin_until
 
 
@@ -38,8 +38,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="how long to stream (default: 5)")
     p.add_argument("--rate", type=positive, default=20.0, metavar="HZ",
                    help="messages per second (default: 20)")
-    p.add_argument("--wait", type=float, default=10.0, metavar="SECONDS",
-                   help="how long to wait for the node to appear (default: 10)")
+    p.add_argument("--wait", type=non_negative, default=10.0, metavar="SECONDS",
+                   help="how long to wait for the node to appear, >= 0 (default: 10)")
     return p
 
 

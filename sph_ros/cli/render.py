@@ -17,6 +17,7 @@ import argparse
 import math
 import os
 import sys
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,12 +45,23 @@ def _seconds(column) -> np.ndarray:
     return column.cast("int64").to_numpy(zero_copy_only=False) * 1e-9
 
 
+def _chunks(path: str):
+    """The chunks of an .rrd; ValueError for a file rerun cannot read (not an .rrd, cut off)."""
+    from rerun.chunk import RrdReader
+    try:
+        with warnings.catch_warnings():   # a cut-off file has no footer: the error says more
+            warnings.filterwarnings("ignore", message="RRD file has no footer")
+            reader = RrdReader(path)
+        yield from reader.stream()
+    except RuntimeError as e:
+        raise ValueError(f"{path} is not a readable .rrd recording ({e})") from None
+
+
 def read_recording(path: str) -> list[Snapshot]:
     """Every logged frame of fluid/particles in an .rrd, in time order, with the walls that
     were current at that time."""
-    from rerun.chunk import RrdReader
     particles, walls = {}, []
-    for chunk in RrdReader(path).stream():
+    for chunk in _chunks(path):
         entity = chunk.entity_path
         if entity not in ("/fluid/particles", "/fluid/container"):
             continue
