@@ -455,6 +455,8 @@ class SphSim(Node):
         return response
 
     def _on_pause(self, request, response):
+        if bool(request.data) != self.paused:
+            self.pacer.restart_window()   # paused frames simulate nothing: measure apart
         self.paused, self._halted = bool(request.data), False
         response.success = True
         response.message = f"{'paused' if self.paused else 'running'} at t = {self.sim.time:.4f} s"
@@ -503,7 +505,10 @@ class SphSim(Node):
     # ---- diagnostics ------------------------------------------------------------------------
     @_tolerates_shutdown
     def _on_diagnostics_timer(self) -> None:
-        self._achieved_factor = self.pacer.achieved_factor()
+        achieved = self.pacer.achieved_factor()   # None: no whole frame since the last
+        measured = achieved is not None
+        if measured:
+            self._achieved_factor = achieved
         values = self.sim.diagnostics()
         values.update(self.pacer.stats())
         values.update(self.counts)
@@ -514,7 +519,7 @@ class SphSim(Node):
                       target_height=self.sim.container_target[1])
         requested = self.pacer.real_time_factor
         change = self.watch.update(self._achieved_factor, requested,
-                                   running=not self.paused and self.pacer.frames > 0)
+                                   running=measured and not self.paused)
         if change == "behind":
             self.get_logger().warning(
                 f"behind real time: {self._achieved_factor:.2f}x of the requested "

@@ -226,7 +226,45 @@ def test_achieved_factor_is_exact_for_on_time_frames_wherever_the_window_ends():
         pacer.frame_started()
         pacer.frame_done(pacer.sim_step)
     assert pacer.achieved_factor() == pytest.approx(60 / 61)
-    assert pacer.achieved_factor() == 0.0                  # no frame since: nothing measured
+    assert pacer.achieved_factor() is None                 # no frame since: nothing measured
+
+
+def test_achieved_factor_waits_for_a_whole_frame_and_restarts_on_a_change():
+    clock = FakeClock()
+    pacer = FramePacer(1.0, 1.0, clock=clock)            # one frame a second, calls as often
+
+    def frame(t):
+        clock.now = t
+        pacer.frame_started()
+        pacer.frame_done(pacer.sim_step)
+
+    frame(0.0)
+    clock.now = 0.5
+    assert pacer.achieved_factor() is None                 # no whole frame yet
+    frame(1.0)
+    clock.now = 1.5
+    assert pacer.achieved_factor() == pytest.approx(1.0)
+    clock.now = 1.9
+    assert pacer.achieved_factor() is None                 # not 0: nothing measured
+    frame(2.0)
+    assert pacer.achieved_factor() == pytest.approx(1.0)
+    # the factor doubles half-way through a window: the window restarts with it
+    pacer = FramePacer(10.0, 1.0, clock=clock)
+    for k in range(5):
+        frame(10.0 + k / 10)
+    pacer.configure(10.0, 2.0)
+    for k in range(5, 11):
+        frame(10.0 + k / 10)
+    assert pacer.achieved_factor() == pytest.approx(2.0)
+    # paused frames simulate nothing; the window restarted on resume holds none of them
+    for k in range(11, 16):
+        clock.now = 10.0 + k / 10
+        pacer.frame_started()
+        pacer.frame_done(0.0)
+    pacer.restart_window()
+    for k in range(16, 22):
+        frame(10.0 + k / 10)
+    assert pacer.achieved_factor() == pytest.approx(2.0)
 
 
 def test_falling_behind_and_catching_up_are_each_said_once():

@@ -410,6 +410,35 @@ def test_late_frames_are_counted_and_reported_and_time_stays_honest(ros):
     assert status.level == status.WARN and "behind real time" in status.message
 
 
+def diagnostics_for(ros, seconds):
+    got = []
+    ros.helper().create_subscription(DiagnosticArray, "/diagnostics", got.append, 10)
+    ros.spin_until(lambda: False, timeout=seconds)
+    return [d.status[0] for d in got]
+
+
+def test_one_frame_a_second_that_keeps_up_is_never_called_behind(ros):
+    node = ros.sim_node(frame_rate=1.0)   # as often as diagnostics: some windows hold no frame
+    statuses = diagnostics_for(ros, 5.5)
+    assert len(statuses) >= 4
+    assert all(s.level == s.OK for s in statuses), [s.message for s in statuses]
+    assert not node.watch.behind
+
+
+def test_a_resume_or_a_new_factor_is_not_called_behind(ros):
+    node = ros.sim_node()
+    _, pause, _ = services(ros, node)
+    ros.spin_frames(node, 30)
+    assert ros.call(pause, SetBool.Request(data=True)).success
+    ros.spin_until(lambda: False, timeout=2.5)
+    assert ros.call(pause, SetBool.Request(data=False)).success
+    ros.spin_until(lambda: False, timeout=0.5)
+    assert node.set_parameters([Parameter("real_time_factor", value=2.0)])[0].successful
+    statuses = diagnostics_for(ros, 3.0)
+    assert all(s.level == s.OK for s in statuses), [s.message for s in statuses]
+    assert not node.watch.behind and node.watch.behind_s == 0.0
+
+
 def test_a_diverged_simulation_is_rebuilt_and_never_published(ros):
     node = ros.sim_node()
     clouds, diagnostics = [], []

@@ -22,12 +22,20 @@ class FramePacer:
         self._last_start = None
         self._started = clock()
         self._simulated = 0.0        # simulated seconds of all frames so far
-        self._mark = None            # (start time, simulated before it) of the latest frame
-        self._window = None          # the same at the start of the measuring window
+        # _mark: (start time, simulated before it) of the latest frame; _window: the same at
+        # the start of the measuring window (both set by configure)
 
     def configure(self, frame_rate: float, real_time_factor: float) -> None:
+        """A new rate or factor; the measuring window restarts with it."""
         self.period = 1.0 / float(frame_rate)
         self.real_time_factor = float(real_time_factor)
+        self.restart_window()
+
+    def restart_window(self) -> None:
+        """Measure from the next frame's start on: after a pause (whose frames simulate
+        nothing), a resume or a new factor, what came before says nothing of what follows."""
+        self._mark = None
+        self._window = None
 
     @property
     def sim_step(self) -> float:
@@ -54,17 +62,19 @@ class FramePacer:
             self.late_frames += 1
         self._simulated += simulated
 
-    def achieved_factor(self) -> float:
-        """Simulated / wall seconds from the frame that began the window (the first frame, or
-        the latest one at the previous call) to the latest frame's start; restarts the window.
-        Measured between frame starts, which keep the timer's schedule, so a window that holds
-        whole on-time frames gives exactly the requested factor wherever the call falls
-        between frames. 0 when no frame started since the last call."""
-        if self._mark is None or self._window is None:
-            return 0.0
+    def achieved_factor(self) -> float | None:
+        """Simulated / wall seconds from the frame that began the window (the first frame
+        since it restarted, or the latest one at the previous call) to the latest frame's
+        start; restarts the window. Measured between frame starts, which keep the timer's
+        schedule, so a window that holds whole on-time frames gives exactly the requested
+        factor wherever the call falls between frames. None when the window holds no whole
+        frame yet (no frame started since, as at frame rates below the calls' rate): nothing
+        was measured, and the window stays open."""
+        if self._mark is None or self._window is None or self._mark[0] <= self._window[0]:
+            return None
         (t0, s0), (t1, s1) = self._window, self._mark
         self._window = self._mark
-        return (s1 - s0) / (t1 - t0) if t1 > t0 else 0.0
+        return (s1 - s0) / (t1 - t0)
 
     def stats(self) -> dict:
         return {"frames": self.frames, "late_frames": self.late_frames,
