@@ -102,7 +102,8 @@ class SphSim(Node):
         try:
             self.sim, self.warm_up_s = self._prepare(self._build_simulation, frame_step)
         except ValueError as e:
-            raise StartupError(f"the parameters do not build a scene: {e}") from None
+            raise StartupError(f"the parameters do not build a scene: {e} (container_width "
+                               "and container_height 0.0 take the scene's own)") from None
         self.get_logger().info(f"solver ready in {self.warm_up_s:.1f} s (scene built, numba "
                                "kernels loaded or compiled, one frame run)")
         self.pacer = FramePacer(self._param("frame_rate"), self._param("real_time_factor"))
