@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import difflib
 import functools
 import os
 import sys
@@ -38,19 +39,19 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
-from rclpy.utilities import remove_ros_args
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 from std_srvs.srv import SetBool, Trigger
 
 from sph_ros.bridge import qos
-from sph_ros.bridge.container import apply_size, check_size_message
+from sph_ros.bridge.container import apply_size, check_fits, check_size_message
 from sph_ros.bridge.diagnostics import diagnostic_array
 from sph_ros.bridge.motion import (MotionCommands, cloud_arrays, poke_point, pose_message,
                                    world_polygon, wrench_message)
 from sph_ros.bridge.pacing import FramePacer
-from sph_ros.bridge.parameters import PARAMS_FILE, SIM_FIELDS, SPECS, ros_type_name
+from sph_ros.bridge.parameters import (PARAMS_FILE, SIM_FIELDS, SPECS, ros_type_name,
+                                      without_ros_args)
 from sph_ros.bridge.pointcloud import NonFiniteCloud, make_cloud
 from sph_ros.bridge.rerun_log import RerunLog, SinkUnavailable, check_sink, parse_sink
 from sph_ros.bridge.pacing import RealTimeWatch
@@ -66,6 +67,7 @@ LOADING_S = 3.0
 PROGRESS_S = 10.0
 COMPILE_ESTIMATE = "about 30 s on 2 cores, longer on a busy machine"
 PREPARE_THREAD = "sph_prepare"
+RECORDER_THREAD = "sph_recorder"
 SEEN_SIZES = 64            # size messages remembered to answer each one once
 
 
@@ -97,14 +99,22 @@ class SphSim(Node):
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
         frame_step = self._param("real_time_factor") / self._param("frame_rate")
-        self.sim, self.warm_up_s = self._prepare(self._build_simulation, frame_step)
+        try:
+            self.sim, self.warm_up_s = self._prepare(self._build_simulation, frame_step)
+        except ValueError as e:
+            raise StartupError(f"the parameters do not build a scene: {e} (container_width "
+                               "and container_height 0.0 take the scene's own)") from None
         self.get_logger().info(f"solver ready in {self.warm_up_s:.1f} s (scene built, numba "
                                "kernels loaded or compiled, one frame run)")
         self.pacer = FramePacer(self._param("frame_rate"), self._param("real_time_factor"))
         self.watch = RealTimeWatch()
         self.recorder = self._open_recorder()
+        if not self.context.ok():   # a signal while the recorder opened (a viewer: seconds)
+            self._close_recorder()
+            raise ExternalShutdownException()
         self.frame_id = self._param("frame_id")
         self.paused = False
+        self._halted = False            # paused by a rebuild that failed: ~/reset resumes
         self.counts = {"resizes": 0, "rejected_sizes": 0, "divergences": 0, "clouds": 0}
         self._pending_size = None       # newest valid request, applied once per frame
         self._pending_config = {}       # live SimConfig changes for the next frame
@@ -170,8 +180,22 @@ class SphSim(Node):
                                    ignore_override=True)
         # rclpy checks types and closed ranges on declare; choices and open bounds are ours
         reasons += [r for r in (s.check(self._param(s.name)) for s in SPECS.values()) if r]
+        reasons += self._unknown_overrides()
         if reasons:
             raise StartupError("; ".join(reasons))
+
+    def _unknown_overrides(self) -> list[str]:
+        """A reason for each -p NAME:=VALUE (or parameter file entry) that names no parameter:
+        a misspelt name would otherwise be ignored without a word."""
+        reasons = []
+        for name in self._parameter_overrides:   # rclpy keeps those for this node there
+            if self.has_parameter(name) or name.startswith("qos_overrides."):
+                continue
+            close = difflib.get_close_matches(name, list(SPECS), n=3, cutoff=0.6)
+            hint = f"did you mean {' or '.join(close)}?" if close else \
+                "sph_node --help lists the parameters"
+            reasons.append(f"{name} is not a parameter of {self.get_name()} ({hint})")
+        return reasons
 
     def _build_simulation(self) -> Simulation:
         """A fresh simulation from the current parameters (ValueError if they do not fit)."""
@@ -191,28 +215,18 @@ class SphSim(Node):
         before the timer starts and the real run still starts at t = 0. It runs on a worker
         thread: the node can say what it is doing, and a signal stops it at once (the kernels
         the worker was compiling are abandoned with the process). Returns (sim, seconds)."""
-        result = {}
-
         def work():
+            sim = build()
             try:
-                sim = build()
-                try:
-                    copy.deepcopy(sim).advance(frame_step)
-                except SimulationDiverged as e:
-                    result["diverged"] = e
-                result["sim"] = sim
-            except BaseException as e:   # handed to the waiting thread, raised there
-                result["error"] = e
+                copy.deepcopy(sim).advance(frame_step)
+            except SimulationDiverged as e:
+                return sim, e
+            return sim, None
 
-        t0 = time.perf_counter()
-        worker = threading.Thread(target=work, name=PREPARE_THREAD, daemon=True)
-        worker.start()
         said = 0.0
-        while worker.is_alive():
-            worker.join(0.05)
-            if not self.context.ok():   # SIGTERM: stop before opening anything
-                raise ExternalShutdownException()
-            waited = time.perf_counter() - t0
+
+        def progress(waited: float) -> None:
+            nonlocal said
             if waited >= LOADING_S and said == 0.0:
                 self.get_logger().info(
                     f"compiling the numba kernels (no usable cache yet): {COMPILE_ESTIMATE}, "
@@ -221,12 +235,37 @@ class SphSim(Node):
             elif said and waited - said >= PROGRESS_S:
                 self.get_logger().info(f"still compiling ({waited:.0f} s so far)")
                 said = waited
+
+        t0 = time.perf_counter()
+        sim, diverged = self._watched(work, PREPARE_THREAD, progress)
+        if diverged:
+            self.get_logger().warning(f"warm-up frame diverged ({diverged}); continuing")
+        return sim, time.perf_counter() - t0
+
+    def _watched(self, work, name: str, progress=None):
+        """work() on a worker thread while this one watches for a signal, which stops the wait
+        at once (ExternalShutdownException; the worker is abandoned with the process). Returns
+        what work() returned or raises what it raised; progress(seconds) is called meanwhile."""
+        result = {}
+
+        def run():
+            try:
+                result["value"] = work()
+            except BaseException as e:   # handed to the waiting thread, raised there
+                result["error"] = e
+
+        t0 = time.perf_counter()
+        worker = threading.Thread(target=run, name=name, daemon=True)
+        worker.start()
+        while worker.is_alive():
+            worker.join(0.05)
+            if not self.context.ok():   # a signal: stop before opening anything more
+                raise ExternalShutdownException()
+            if progress is not None:
+                progress(time.perf_counter() - t0)
         if "error" in result:
             raise result["error"]
-        if "diverged" in result:
-            self.get_logger().warning(f"warm-up frame diverged ({result['diverged']}); "
-                                      "continuing")
-        return result["sim"], time.perf_counter() - t0
+        return result["value"]
 
     def _check_sink(self) -> str:
         """The rerun sink to open: a file that cannot be written is a start-up error (nothing
@@ -242,7 +281,13 @@ class SphSim(Node):
         return sink
 
     def _open_recorder(self) -> RerunLog:
-        return RerunLog(self._sink, self._param("rerun_rate"))
+        """Opening waits for a viewer (seconds when none answers), so a signal stops the wait."""
+        def work():
+            recorder = RerunLog(self._sink, self._param("rerun_rate"))
+            if not self.context.ok():   # abandoned by the signal: closed, not dropped
+                recorder.close()
+            return recorder
+        return self._watched(work, RECORDER_THREAD)
 
     # ---- frames -----------------------------------------------------------------------------
     @_tolerates_shutdown
@@ -266,9 +311,10 @@ class SphSim(Node):
             try:
                 self._replace_simulation(self._build_simulation())
             except ValueError as why:   # parameters changed since start no longer build
-                self.paused = True
+                self.paused = self._halted = True
                 self.get_logger().error(f"cannot rebuild ({why}); paused at the last good "
-                                        "state: fix the parameters and call ~/reset")
+                                        "state: fix the parameters and call ~/reset, which "
+                                        "runs it again")
             return 0.0
         return self.pacer.sim_step
 
@@ -341,16 +387,19 @@ class SphSim(Node):
 
     # ---- container size ---------------------------------------------------------------------
     def _on_container_size(self, msg: Vector3, info) -> None:
-        # only cheap checks here; the newest valid size is applied once, on the next frame
+        # the newest valid size is applied once, on the next frame; a refused one leaves it
         key = _message_key(info)
         if key is not None:
             if key in self._seen_sizes:   # the same sample through the other subscription
                 return
             self._seen_sizes.append(key)
         try:
-            self._pending_size = check_size_message(msg, self.sim.config.max_container_size)
+            size = check_size_message(msg, self.sim.config.max_container_size)
+            check_fits(self.sim, *size)
         except ValueError as e:
             self._reject(str(e))
+            return
+        self._pending_size = size
 
     def _reject(self, reason: str) -> None:
         self.counts["rejected_sizes"] += 1
@@ -371,12 +420,20 @@ class SphSim(Node):
     def _on_poke(self, msg: PointStamped) -> None:
         try:
             x, y = poke_point(self.sim, msg, self.frame_id)
-            self.sim.set_interaction(x, y, self._param("poke_radius"),
-                                     -self._param("poke_strength"))
+            self.sim.set_interaction(x, y, self._poke_radius(), -self._param("poke_strength"))
         except ValueError as e:
             self.get_logger().warning(f"poke rejected: {e}", throttle_duration_sec=WARN_THROTTLE)
             return
         self._poke_until = self._now() + self._param("poke_timeout")
+
+    def _poke_radius(self) -> float:
+        """poke_radius, at most max_container_size (the largest reach the simulation takes)."""
+        radius, largest = self._param("poke_radius"), self.sim.config.max_container_size
+        if radius > largest:
+            self.get_logger().warning(
+                f"poke_radius {radius:g} m exceeds max_container_size {largest:g} m: poking "
+                f"with {largest:g} m", throttle_duration_sec=WARN_THROTTLE)
+        return min(radius, largest)
 
     # ---- services ---------------------------------------------------------------------------
     def _on_reset(self, request, response):
@@ -388,14 +445,20 @@ class SphSim(Node):
         self.recorder.note(f"reset: {sim.scene}, {sim.n} particles, dx = {sim.dx:g} m")
         self._replace_simulation(sim)
         self._publish_frame()
+        resumed, self._halted = self._halted, False
+        self.paused = self.paused and not resumed
         response.success = True
         response.message = (f"{sim.scene} rebuilt: {sim.n} particles, dx = {sim.dx:g} m, "
-                            f"{sim.config.solver}, container {_size_text(sim.container)}")
+                            f"{sim.config.solver}, container {_size_text(sim.container)}"
+                            f"{', running again' if resumed else ''}"
+                            f"{', paused (~/pause false runs it)' if self.paused else ''}")
         self.get_logger().info(response.message)
         return response
 
     def _on_pause(self, request, response):
-        self.paused = bool(request.data)
+        if bool(request.data) != self.paused:
+            self.pacer.restart_window()   # paused frames simulate nothing: measure apart
+        self.paused, self._halted = bool(request.data), False
         response.success = True
         response.message = f"{'paused' if self.paused else 'running'} at t = {self.sim.time:.4f} s"
         return response
@@ -443,7 +506,10 @@ class SphSim(Node):
     # ---- diagnostics ------------------------------------------------------------------------
     @_tolerates_shutdown
     def _on_diagnostics_timer(self) -> None:
-        self._achieved_factor = self.pacer.achieved_factor()
+        achieved = self.pacer.achieved_factor()   # None: no whole frame since the last
+        measured = achieved is not None
+        if measured:
+            self._achieved_factor = achieved
         values = self.sim.diagnostics()
         values.update(self.pacer.stats())
         values.update(self.counts)
@@ -454,7 +520,7 @@ class SphSim(Node):
                       target_height=self.sim.container_target[1])
         requested = self.pacer.real_time_factor
         change = self.watch.update(self._achieved_factor, requested,
-                                   running=not self.paused and self.pacer.frames > 0)
+                                   running=measured and not self.paused)
         if change == "behind":
             self.get_logger().warning(
                 f"behind real time: {self._achieved_factor:.2f}x of the requested "
@@ -482,9 +548,14 @@ class SphSim(Node):
 
     # ---- shutdown ---------------------------------------------------------------------------
     def destroy_node(self) -> None:
-        if self.recorder is not None:   # finalise the recording, even after ROS shut down
-            self.recorder.close()
+        self._close_recorder()   # finalise the recording, even after ROS shut down
         super().destroy_node()
+
+    def _close_recorder(self) -> None:
+        if self.recorder is not None:
+            problem = self.recorder.close()
+            if problem:
+                self.get_logger().warning(problem)
 
 
 def _size_text(size) -> str:
@@ -563,7 +634,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def parse_arguments(argv: list[str]):
     """The node's own options (outside the ROS arguments) and the arguments for rclpy.init."""
-    opts, unknown = build_parser().parse_known_args(remove_ros_args(argv)[1:])
+    opts, unknown = build_parser().parse_known_args(_without_ros_args(argv)[1:])
     if unknown:
         raise StartupError(f"unknown option(s) {' '.join(unknown)}; see sph_node --help")
     ros_args = list(argv)
@@ -571,7 +642,15 @@ def parse_arguments(argv: list[str]):
         if not os.path.isfile(opts.params_file):
             raise StartupError(f"--params-file {opts.params_file}: no such file")
         ros_args += ["--ros-args", "--params-file", opts.params_file]
+        _without_ros_args(ros_args)   # the file parses, or rclpy.init would fail on it
     return opts, ros_args
+
+
+def _without_ros_args(argv: list[str]) -> list[str]:
+    try:
+        return without_ros_args(argv)
+    except ValueError as e:
+        raise StartupError(str(e)) from None
 
 
 def main(args=None) -> int:
@@ -596,6 +675,10 @@ def main(args=None) -> int:
             except StartupError as e:
                 print(f"sph_node: {e}", file=sys.stderr)
                 return 2
+            except _rclpy.RCLError:   # a signal between its last check and a publisher
+                if rclpy.ok():
+                    raise
+                raise ExternalShutdownException() from None
             with node:
                 try:
                     rclpy.spin(node)
@@ -610,7 +693,8 @@ def main(args=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     if node is None:
-        print("sph_node: stopped while preparing the solver; nothing was recorded")
+        print("sph_node: stopped while starting (preparing the solver or opening the "
+              "recording); nothing was recorded")
     elif node.recorder is not None and node.recorder.kind == "save":
         print(f"sph_node: recording finalised in {node.recorder.target}")
     return 0

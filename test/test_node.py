@@ -17,7 +17,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from sph_ros.bridge import qos
 from sph_ros.bridge.pointcloud import read_cloud
-from sph_ros.node import SphSim
+from sph_ros.node import SphSim, StartupError
 
 pytestmark = pytest.mark.timeout(90)
 
@@ -138,6 +138,20 @@ def test_a_latched_request_is_answered_once_though_both_subscriptions_get_it(ros
     assert ros.spin_until(lambda: node.sim.container_target == (1.8, 1.5))
     ros.spin_frames(node, 3)
     assert node.counts["resizes"] == 1
+
+
+def test_a_refused_size_does_not_displace_a_valid_one_waiting_for_the_frame(ros):
+    node = ros.sim_node(frame_rate=1.0)   # a second between frames: both arrive in one
+    pub = size_publisher(ros, node)
+    ros.spin_frames(node, 1, timeout=5)
+    pub.publish(Vector3(x=1.6, y=1.5))    # holds the 2 x 1 m of liquid
+    ros.spin_until(lambda: False, timeout=0.2)   # taken (the reader keeps only the newest)
+    pub.publish(Vector3(x=0.5, y=0.5))    # finite and positive, but too small for it
+    assert ros.spin_until(lambda: node.counts["rejected_sizes"] == 1, timeout=0.4)
+    assert node.pacer.frames == 1         # both within one frame
+    ros.spin_frames(node, 2, timeout=5)
+    assert node.sim.container_target == (1.6, 1.5)
+    assert node.counts["resizes"] == 1 and node.counts["rejected_sizes"] == 1
 
 
 def test_container_topic_follows_the_walls(ros):
@@ -285,17 +299,56 @@ def test_pause_step_and_reset(ros):
     assert node.sim.dx == 0.08 and node.sim.n > 200 and node.sim.time < 0.1
 
 
-def test_a_reset_that_cannot_build_changes_nothing(ros):
+UNBUILDABLE = [   # parameters that pass their checks but build no scene
+    {"scene": "dam_break", "container_width": 0.5},   # a 1 m wide column in a 0.5 m container
+    {"container_height": 0.5}]                        # 1 m of tank liquid under a 0.5 m lid
+
+
+@pytest.mark.parametrize("params", UNBUILDABLE)
+def test_a_reset_that_cannot_build_changes_nothing(ros, params):
     node = ros.sim_node()
     reset, _, _ = services(ros, node)
-    # a 1 m wide dam-break column does not fit a 0.5 m container
-    assert all(r.successful for r in node.set_parameters([
-        Parameter("scene", value="dam_break"), Parameter("container_width", value=0.5)]))
+    assert all(r.successful for r in node.set_parameters(
+        [Parameter(k, value=v) for k, v in params.items()]))
     sim = node.sim
     r = ros.call(reset, Trigger.Request())
     assert not r.success and "nothing changed" in r.message
+    assert "container" in r.message   # and why
     assert node.sim is sim and sim.scene == "tank"
     ros.spin_frames(node, 2)   # and it keeps running
+
+
+def test_a_misspelt_parameter_is_a_start_up_error_naming_the_closest_ones(ros):
+    with pytest.raises(StartupError, match=r"gravty is not a parameter of sph_sim \(did you "
+                                           r"mean gravity\?\)"):
+        ros.sim_node(gravty=3.0)
+
+
+@pytest.mark.parametrize("params", UNBUILDABLE)
+def test_start_up_parameters_that_build_no_scene_are_a_start_up_error(ros, params):
+    with pytest.raises(StartupError, match="do not build a scene"):
+        ros.sim_node(**params)
+
+
+def test_a_reset_after_a_rebuild_that_failed_runs_the_simulation_again(ros):
+    node = ros.sim_node()
+    reset, _, _ = services(ros, node)
+    assert all(r.successful for r in node.set_parameters(
+        [Parameter(k, value=v) for k, v in UNBUILDABLE[0].items()]))
+    node.sim.particles.vel[3] = np.nan   # diverges; its rebuild cannot build
+    assert ros.spin_until(lambda: node.counts["divergences"] == 1)
+    assert node.paused
+    assert all(r.successful for r in node.set_parameters([
+        Parameter("scene", value="tank"), Parameter("container_width", value=0.0)]))
+    r = ros.call(reset, Trigger.Request())
+    assert r.success and "running again" in r.message, r.message
+    t = node.sim.time
+    ros.spin_frames(node, 3)
+    assert node.sim.time > t and not node.paused
+    _, pause, _ = services(ros, node)
+    assert ros.call(pause, SetBool.Request(data=True)).success
+    r = ros.call(reset, Trigger.Request())   # paused by the user: stays paused, and says so
+    assert r.success and node.paused and "~/pause false" in r.message, r.message
 
 
 # ---- parameters ----------------------------------------------------------------------------
@@ -355,6 +408,35 @@ def test_late_frames_are_counted_and_reported_and_time_stays_honest(ros):
         assert key in values
     assert values["n"] == "200"
     assert status.level == status.WARN and "behind real time" in status.message
+
+
+def diagnostics_for(ros, seconds):
+    got = []
+    ros.helper().create_subscription(DiagnosticArray, "/diagnostics", got.append, 10)
+    ros.spin_until(lambda: False, timeout=seconds)
+    return [d.status[0] for d in got]
+
+
+def test_one_frame_a_second_that_keeps_up_is_never_called_behind(ros):
+    node = ros.sim_node(frame_rate=1.0)   # as often as diagnostics: some windows hold no frame
+    statuses = diagnostics_for(ros, 5.5)
+    assert len(statuses) >= 4
+    assert all(s.level == s.OK for s in statuses), [s.message for s in statuses]
+    assert not node.watch.behind
+
+
+def test_a_resume_or_a_new_factor_is_not_called_behind(ros):
+    node = ros.sim_node()
+    _, pause, _ = services(ros, node)
+    ros.spin_frames(node, 30)
+    assert ros.call(pause, SetBool.Request(data=True)).success
+    ros.spin_until(lambda: False, timeout=2.5)
+    assert ros.call(pause, SetBool.Request(data=False)).success
+    ros.spin_until(lambda: False, timeout=0.5)
+    assert node.set_parameters([Parameter("real_time_factor", value=2.0)])[0].successful
+    statuses = diagnostics_for(ros, 3.0)
+    assert all(s.level == s.OK for s in statuses), [s.message for s in statuses]
+    assert not node.watch.behind and node.watch.behind_s == 0.0
 
 
 def test_a_diverged_simulation_is_rebuilt_and_never_published(ros):
