@@ -354,7 +354,8 @@ def test_a_reset_after_a_rebuild_that_failed_runs_the_simulation_again(ros):
 # ---- parameters ----------------------------------------------------------------------------
 @pytest.mark.parametrize("name, value, why", [
     ("dx", 5.0, "range"), ("dx", "fine", "type"), ("max_iterations", 5.5, "type"),
-    ("cfl_number", 0.0, "must be"), ("solver", "bogus", "must be"), ("scene", "nowhere", "must be"),
+    ("cfl_number", 0.0, "range"), ("max_container_speed", 0.0, "must be"),
+    ("solver", "bogus", "must be"), ("scene", "nowhere", "must be"),
     ("real_time_factor", 0.0, "must be"), ("frame_rate", 5000.0, "range"),
     ("rerun", "save:/tmp/x.rrd", "read-only"), ("gravity", -1.0, "range")])
 def test_bad_parameters_are_refused_with_a_reason(ros, name, value, why):
