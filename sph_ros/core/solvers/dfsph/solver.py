@@ -380,9 +380,10 @@ class DFSPH(Solver):
         # a step under the default CFL is measured as the default's: a smaller cfl_number
         # never loosens the solve
         scale = max(1.0, HORIZON_CFL / self.cfl)
-        if not self.fluid.config.divergence_horizon or self._flow_step() <= self.max_dt():
+        flow = self._flow_step()
+        if not self.fluid.config.divergence_horizon or flow <= self.max_dt():
             return min(dt * scale, self._aim * dt)    # the flow (or BK's test) sets the step
-        return min(max(dt, self._flow_step() * scale), self._aim * dt)
+        return min(max(dt, flow * scale), self._aim * dt)
 
     def _rows(self) -> float:
         """The liquid's height in particle rows (lowest to highest particle)."""
