@@ -307,7 +307,7 @@ class SphSim(Node):
             self.counts["divergences"] += 1
             self._diverged_recently = True
             self.get_logger().error(f"{e}; rebuilding the scene")
-            self.recorder.note(f"diverged: {e}; scene rebuilt", level="ERROR")
+            self.recorder.note(f"diverged: {e}; scene rebuilt", self.sim.time, level="ERROR")
             try:
                 self._replace_simulation(self._build_simulation())
             except ValueError as why:   # parameters changed since start no longer build
@@ -442,7 +442,8 @@ class SphSim(Node):
         except ValueError as e:
             response.success, response.message = False, f"reset refused, nothing changed: {e}"
             return response
-        self.recorder.note(f"reset: {sim.scene}, {sim.n} particles, dx = {sim.dx:g} m")
+        self.recorder.note(f"reset: {sim.scene}, {sim.n} particles, dx = {sim.dx:g} m",
+                           self.sim.time)
         self._replace_simulation(sim)
         self._publish_frame()
         resumed, self._halted = self._halted, False

@@ -323,7 +323,7 @@ def test_recording_is_finalised_and_verifies(tmp_path, sim):
     for _ in range(5):
         sim.advance(0.01)
         assert log.log(sim, sim.diagnostics())
-    log.note("reset")
+    log.note("reset", sim.time)
     log.restart(sim.time)
     log.close()
     log.close()   # idempotent
@@ -331,6 +331,34 @@ def test_recording_is_finalised_and_verifies(tmp_path, sim):
                          timeout=60)
     assert out.returncode == 0, out.stdout + out.stderr
 
+
+
+def test_the_recording_shows_all_it_logs_and_stamps_events_when_they_happen(tmp_path, sim):
+    # With views given rerun adds none: an entity outside every view is in the file but not
+    # on screen (the wall wrench and the events were). An event logged between two periodic
+    # logs took the earlier log's time.
+    from rerun.chunk import RrdReader
+    path = tmp_path / "layout.rrd"
+    log = RerunLog(f"save:{path}", rate=1.0)
+    sim.advance(0.01)
+    assert log.log(sim, sim.diagnostics())
+    t0 = sim.time
+    sim.advance(0.3)
+    log.note("reset", sim.time)
+    log.close()
+    reader = RrdReader(str(path))
+    origins = []
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        batch = chunk.to_record_batch()
+        if "ViewBlueprint:space_origin" in batch.schema.names:
+            origins += [o[0] for o in batch.column("ViewBlueprint:space_origin").to_pylist()]
+    logged = {chunk.entity_path.lstrip("/") for chunk in reader.stream()} - {"__properties"}
+    assert {"plots/wall_wrench/force_x", "plots/wall_torque", "events"} <= logged
+    for entity in logged:
+        assert any(entity == o or entity.startswith(o + "/") for o in origins), entity
+    (event,) = [c for c in reader.stream() if c.entity_path == "/events"]
+    stamp = event.to_record_batch().column("sim_time").cast("int64").to_pylist()
+    assert stamp == [round(sim.time * 1e9)] and sim.time > t0 + 0.2
 
 def test_closing_a_recording_no_viewer_receives_warns_instead_of_raising(sim):
     log = RerunLog("connect:rerun+http://127.0.0.1:9/proxy", rate=1000.0)   # nobody on port 9

@@ -45,6 +45,8 @@ def test_sph_node_help_lists_the_interface_and_exits():
 
 
 USER_ERRORS = [   # (module, arguments, words the one line must hold)
+    ("sph_ros.bench", ["throughput", "--max-n", "0"], ["--max-n", "'0'", ">= 1"]),
+    ("sph_ros.bench", ["bogus"], ["invalid choice", "precision"]),
     ("sph_ros.node", ["--ros-args", "-p", "dx:=1"], ["dx", "integer", "[0.001, 0.5]", "1.0"]),
     ("sph_ros.node", ["--ros-args", "-p", "scene:=foo"], ["scene", "'foo'", "dam_break"]),
     ("sph_ros.node", ["--ros-args", "-p", "rerun:=bogus"], ["rerun", "bogus", "save:PATH"]),

@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from sph_ros.cli.options import ToolParser, positive_int
+
 # Wall time of each --quick plan, measured on the 2-core development machine while other runs
 # shared it (load average about 8), so --help can say what to expect; an idle machine is faster.
 QUICK_TIMES = "precision 2.3 min, throughput 8.2 min, stress 3.4 min"
@@ -45,8 +47,8 @@ def _rounds(text: str) -> int:
 
 def parser() -> argparse.ArgumentParser:
     from . import __doc__ as overview
-    ap = argparse.ArgumentParser(prog="sph_bench", description=overview,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = ToolParser(prog="sph_bench", description=overview,
+                    formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--quick", action="store_true",
@@ -78,7 +80,7 @@ def parser() -> argparse.ArgumentParser:
     t = sub.add_parser("throughput", parents=[common],
                        help="ms/step and particle-steps/s vs N, optional terms on/off, JIT cold "
                             "and warm, node overhead (PointCloud2, rerun)")
-    t.add_argument("--max-n", type=int, help="largest particle count (default 256000)")
+    t.add_argument("--max-n", type=positive_int, help="largest particle count (default 256000)")
 
     s = sub.add_parser("stress", parents=[common],
                        help="stability: time-step sweep, random resizes, impacts, parameter "

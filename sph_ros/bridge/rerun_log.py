@@ -106,16 +106,20 @@ def screen(xy: np.ndarray) -> np.ndarray:
 # The plots the viewer opens on, beside the liquid, top to bottom.
 PLOTS = (("plots/energy", "energy"), ("plots/density_error", "density error"),
          ("plots/real_time_factor", "real-time factor"), ("plots/step_ms", "ms per sub-step"),
-         ("plots/container", "container"))
+         ("plots/container", "container"), ("plots/wall_wrench", "wall force"),
+         ("plots/wall_torque", "wall torque"))
+EVENTS = "events"     # resets and divergences, a text log
 
 
 def blueprint() -> rrb.Blueprint:
     """The layout `rerun FILE.rrd` opens on: the 2-D liquid on the left (three fifths), its
-    plots stacked on the right, the time panel collapsed to the timeline."""
+    plots stacked on the right and the events under them, the time panel collapsed to the
+    timeline. Every entity the log writes is in a view: with views given, rerun adds none."""
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial2DView(origin="fluid", name="liquid"),
-            rrb.Vertical(*(rrb.TimeSeriesView(origin=path, name=name) for path, name in PLOTS)),
+            rrb.Vertical(*(rrb.TimeSeriesView(origin=path, name=name) for path, name in PLOTS),
+                         rrb.TextLogView(origin=EVENTS, name="events")),
             column_shares=[3, 2]),
         rrb.TimePanel(state="collapsed"),
         collapse_panels=False)
@@ -199,10 +203,12 @@ class RerunLog:
                 rec.log(entity, rr.Scalars(float(values[key])))
         return True
 
-    def note(self, text: str, level: str = "INFO") -> None:
-        """An event (reset, divergence) on the timeline."""
+    def note(self, text: str, sim_time: float, level: str = "INFO") -> None:
+        """An event (reset, divergence) on the timeline, at simulated time `sim_time` of the
+        current simulation (not at the last periodic log's)."""
         if self.rec is not None:
-            self.rec.log("events", rr.TextLog(text, level=level))
+            self.rec.set_time("sim_time", duration=self._offset + sim_time)
+            self.rec.log(EVENTS, rr.TextLog(text, level=level))
 
     def close(self) -> str | None:
         """Flush and finalise (an .rrd gets its footer, so `rerun rrd verify` passes). Never
