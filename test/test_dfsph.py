@@ -302,12 +302,13 @@ def test_viscosity_and_interaction_run_with_the_solver():
     assert not near.any()                     # repelled from the point
 
 
-def test_hydrostatic_guess_starts_each_surface_at_zero():
+def test_hydrostatic_guess_starts_each_surface_at_zero_and_only_liquid_on_the_floor_is_held():
     dx = 0.1
     pool = np.array([[0.05, 0.05], [0.05, 0.15]])
-    block = np.array([[0.05, 1.05], [0.05, 1.15]])    # above a gap: its own surface
-    p = hydrostatic_guess(np.vstack([pool, block]), dx, 1000.0, 10.0)
-    np.testing.assert_allclose(p, [1000.0, 0.0, 1000.0, 0.0])
+    block = np.array([[0.05, 1.05], [0.05, 1.15]])    # above a gap: in the air, falls freely
+    column = np.array([[0.15, 0.05], [0.15, 0.15], [0.15, 0.25]])
+    p = hydrostatic_guess(np.vstack([pool, block, column]), dx, 1000.0, 10.0)
+    np.testing.assert_allclose(p, [1000.0, 0.0, 0.0, 0.0, 2000.0, 1000.0, 0.0])
 
 
 def test_near_pressure_is_not_applied_and_says_so():

@@ -78,12 +78,19 @@ class ConstraintSolve:
     >= 0 by the active set). Iterates until the residual is under `tolerance` and no
     particle's error is over `max_error` (0: no cap); converged means a residual under
     `accept` (default: tolerance). The divergence solve leaves out particles with fewer than
-    `min_neighbours` neighbours; the density solve drops what such a particle holds idle."""
+    `min_neighbours` neighbours; the density solve drops what such a particle holds idle.
+    `release_step` (>= dt; default dt): the step over which the active set's release test
+    measures what releasing a particle's pressure would do. A step that advance() cuts short
+    to land on a frame or sample time is a fraction of the step the flow allows; measured over
+    that fraction, the release of a particle's pressure changes its error too little to keep
+    it, and the pressure of a resting liquid's interior is dropped wholesale (a fifth of the
+    particles in a step of 0.15 dt, and the wall pressure with them)."""
 
     def __init__(self, fluid, tables: FactorTables, *, kind: str, dt: float, base, pressure,
                  wall_velocity, tolerance: float, min_neighbours: int, accept=None,
                  max_error: float = 0.0, coarse=None, coarse_always: bool = False,
-                 arrays: SolveArrays | None = None, start_error=None):
+                 arrays: SolveArrays | None = None, start_error=None,
+                 release_step: float | None = None):
         cfg, P = fluid.config, fluid.particles
         self.fluid, self.density = fluid, kind == "density"
         n = self.n = P.n
@@ -95,6 +102,9 @@ class ConstraintSolve:
         c = dt if self.density else 1.0
         self.rho0 = cfg.rest_density if self.density else 0.0
         self.cdt, self.cm = c * dt, c * tables.m_rho
+        # u scales with dt^2 (density solve) or dt (divergence solve)
+        ratio = max(1.0, (release_step or dt) / dt)
+        self.release_scale = ratio * ratio if self.density else ratio
         self.kick_scale = -dt * cfg.mass
         self.base, self.pressure = base, pressure
         self.tolerance, self.max_error = tolerance, max_error
@@ -139,7 +149,8 @@ class ConstraintSolve:
         the bookkeeping where it alone stalls a restart over the tolerance."""
         def once():
             return cg_setup(self.e, self.beta, self.rho, self.base, self.pressure, self.cnt,
-                            self.active_min, self.cdt, self.active, self.q, self.z)
+                            self.active_min, self.cdt, self.release_scale, self.active, self.q,
+                            self.z)
         rz, res, held, comp = once()
         if held > RELEASE_FRACTION * self.tolerance:
             self._release(self.q)

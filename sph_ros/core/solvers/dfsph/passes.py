@@ -237,13 +237,15 @@ def _column_sums(part):
 
 
 @njit(**JIT)
-def cg_setup(e, beta, rho, P_base, P, count, min_neighbours, cdt, active, q_release, z):
+def cg_setup(e, beta, rho, P_base, P, count, min_neighbours, cdt, release_scale, active,
+             q_release, z):
     """The active set, the preconditioned residual z = beta e / (c dt) on it, and
     q_release_i = -held_i / rho_i^2 for particles that hold pressure (held = P_base + P) but
     are not active. A particle is active when it has beta_i > 0, at least min_neighbours
     neighbours, and is compressed, or holds pressure whose release would leave it compressed
-    (e_i + u_i > 0 with u_i = held_i c dt / (beta_i rho_i^2), the change of e_i that releasing
-    its pressure makes, in the diagonal approximation).
+    (e_i + s u_i > 0 with u_i = held_i c dt / (beta_i rho_i^2), the change of e_i that releasing
+    its pressure makes, in the diagonal approximation, and s = release_scale: the test measured
+    over a longer step than dt, see ConstraintSolve).
     Returns (r.z, active residual, held residual, compression): the residual of an inactive
     particle that holds pressure is u_i, the push it should not get."""
     base = P_base.shape[0] > 0
@@ -264,7 +266,7 @@ def cg_setup(e, beta, rho, P_base, P, count, min_neighbours, cdt, active, q_rele
                 continue
             r2 = rho[i] * rho[i]
             u = held * cdt / (beta[i] * r2) if held > 0.0 else 0.0
-            if ei > 0.0 or ei + u > 0.0:
+            if ei > 0.0 or ei + release_scale * u > 0.0:
                 active[i] = 1
                 zi = beta[i] * ei / cdt
                 z[i] = zi

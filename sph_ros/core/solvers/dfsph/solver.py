@@ -77,7 +77,7 @@ from ...walls import image_velocities
 from ..base import Notice, Solver
 from ..coarse import CoarseLevel
 from .cg import ConstraintSolve, FactorTables, SolveArrays
-from .passes import density_and_factor
+from .passes import density_and_factor, push, with_images
 
 CFL_FACTOR = 1.6           # flow CFL = CFL_FACTOR * cfl_number * h / |v|max (0.4 at the default)
 DEFICIENT_FRACTION = 0.6   # the divergence solve leaves out particles with fewer neighbours than
@@ -86,6 +86,14 @@ WARN_INTERVAL = 1.0        # simulated seconds between two non-convergence warni
 MAX_COMPRESSION_RATIO = 50 # the density solve also iterates while one particle is predicted
                            # compressed by more than this x density_tolerance: the mean alone
                            # lets single particles at a wall compress far more
+DIVERGENCE_AIM = 0.3       # the divergence solve aims at this fraction of its tolerance (and
+                           # converges at the tolerance): with the density solve a position
+                           # correction, what the divergence solve leaves in the velocity comes
+                           # back as next step's compression; aimed at the tolerance itself the
+                           # dam break at dx = 0.02 m took 3.2 density iterations a step over
+                           # its first second, at 0.3 of it 1.7 (docs/dfsph.md, "Pressure")
+FREE_SURFACE_DENSITY = 0.98  # below this fraction of rho0 (a cut kernel) a particle is at a
+                           # free surface: the density solve's release of its pressure is kept
 AIM_GROWTH = 1.1           # after a divergence solve that missed its aim the horizon is cut (to
                            # dt if BK's test rejected it), then may grow by this factor per step
 COARSE_BLOCK = 2           # aggregates of the solves' coarse level (solvers/coarse.py, A-DEF2
@@ -153,12 +161,14 @@ def gradient_lattice_factor(kid: int, support_over_dx: float) -> float:
 
 
 def hydrostatic_guess(pos: np.ndarray, dx: float, rho0: float, g: float) -> np.ndarray:
-    """Initial pressure of a liquid at rest: rho0 g times the depth below the top particle of
-    the liquid directly above (columns dx wide; a vertical gap over 1.5 dx starts a new surface,
-    so a block above a pool adds nothing to the pool). Zero on the free-surface row, as SPH
-    needs: its kernel is cut off there, and any pressure pushes it out. It is only the first
-    density solve's warm start; where the liquid is not at rest (a falling block) that solve
-    releases it, since there it only pushes the liquid apart."""
+    """Initial pressure of a liquid at rest on the floor: rho0 g times the depth below the top
+    particle of the liquid directly above (columns dx wide; a vertical gap over 1.5 dx starts a
+    new surface, so a block above a pool adds nothing to the pool), where that liquid rests on
+    the floor (its lowest particle within 1.5 dx of it); a block or film in the air falls
+    freely and starts at zero. Zero on the free-surface row, as SPH needs: its kernel is cut
+    off there, and any pressure pushes it out. It is only the first step's warm start; where
+    the liquid is not at rest (a released column's face) that step's density solve releases
+    it, since there it only pushes the liquid apart."""
     p = np.zeros(pos.shape[0])
     if g <= 0.0 or pos.shape[0] == 0:
         return p
@@ -169,7 +179,9 @@ def hydrostatic_guess(pos: np.ndarray, dx: float, rho0: float, g: float) -> np.n
     new_run[1:] = (c[1:] != c[:-1]) | (y[:-1] - y[1:] > 1.5 * dx)
     run = np.cumsum(new_run) - 1
     top = y[new_run][run]                         # y of the first particle of each run
-    p[order] = rho0 * g * (top - y)
+    last = np.append(np.flatnonzero(new_run)[1:], len(order)) - 1
+    on_floor = y[last] < 1.5 * dx                 # the run's lowest particle
+    p[order] = np.where(on_floor[run], rho0 * g * (top - y), 0.0)
     return p
 
 
@@ -183,6 +195,9 @@ class DFSPH(Solver):
         super().__init__(fluid)
         self._vmax2 = 0.0
         self._amax2 = 0.0            # max |a_np|^2 of the current state
+        self._nominal_dt = 0.0       # the last step max_dt() allowed (before advance() cut it)
+        self._dpos = np.zeros(0)     # the last density solve's pressure change, by particle id
+        self._fresh = True           # the next step follows a start or a change of forces
         # the pair gradients in float32, a row as wide as the longest neighbour row: the
         # table is what the solves' pair loops stream, and at 20 000 particles the float64
         # table at the list's width (48) ran 1.4x slower (docs/dfsph_speed.md); the sums
@@ -233,9 +248,11 @@ class DFSPH(Solver):
     def configure(self) -> None:
         self._set_constants()
         self._nonpressure()
+        self._fresh = True
 
     def forces_changed(self) -> None:
         self._nonpressure()
+        self._fresh = True
 
     def initialise(self) -> None:
         fluid = self.fluid
@@ -247,6 +264,7 @@ class DFSPH(Solver):
         self._density_and_factor()
         self._vmax2 = norm2_max_sum(P.vel)[0]
         self._nonpressure()
+        self._fresh = True
 
     # ---- time step --------------------------------------------------------------------------
     def max_dt(self) -> float:
@@ -268,6 +286,7 @@ class DFSPH(Solver):
             dt = min(dt, self.cfl * cfg.h / speed)
         if not dt > 0.0:           # |v| overflowed to inf: no step can be taken
             fluid.check_finite(math.inf, "velocities")
+        self._nominal_dt = dt
         return dt
 
     # ---- one step ---------------------------------------------------------------------------
@@ -286,7 +305,13 @@ class DFSPH(Solver):
         _, vsum2 = kick(P.vel, acc, dt)
         fluid.check_finite(vsum2, "velocities")
 
-        # 3. constant-density solve; the images move with the wall velocity of the coming drift
+        # 3. constant-density solve; the images move with the wall velocity of the coming drift.
+        # In a flow its stiffness starts from the last step's position correction
+        v_star, p_star = P.vel.copy(), P.p.copy()
+        position_only = not self._fresh
+        self._fresh = False
+        if position_only and not self._slow() and self._dpos.shape[0] == P.n:
+            self._kick_pressure(np.maximum(self._dpos[P.ids], -P.p), dt)
         dens_solve = ConstraintSolve(
             fluid, self._tables(), kind="density", dt=dt, base=_EMPTY, pressure=P.p,
             wall_velocity=fluid.walls.velocity_for(dt),
@@ -295,27 +320,33 @@ class DFSPH(Solver):
             max_error=MAX_COMPRESSION_RATIO * cfg.density_tolerance * cfg.rest_density,
             coarse=coarse, arrays=self._arrays)
         dens = dens_solve.run()
-        dens_idle = dens_solve.active == 0       # a copy: the solves share their work arrays
-
-        # 4. drift, neighbours, density and factor at the new positions
+        idle = np.zeros(P.n, dtype=bool)         # idle in the density solve, by particle id
+        idle[P.ids[dens_solve.active == 0]] = True
+        if position_only:
+            v_next, p_next = self._position_correction(v_star, p_star, dt)
+        # 4. drift, neighbours, density and factor at the new positions (the particles are
+        # sorted into the new cells: per-particle arrays of the step so far are by id)
         fluid.drift(dt)
+        if position_only:
+            P.vel[:], P.p[:] = v_next, p_next
         fluid.update_neighbours()
         self._density_and_factor()
 
         # 5. divergence solve, converged at the tolerance per step (BK's test) and, with
-        # divergence_horizon, aiming at it per flow horizon; its pressure is then folded into
-        # the step's pressure
+        # divergence_horizon, aiming below it per flow horizon; its pressure is then folded
+        # into the step's pressure
         pv = np.zeros(P.n)
         per_step = cfg.divergence_tolerance * P.n * cfg.rest_density / dt
-        aim = per_step * dt / horizon
+        aim = DIVERGENCE_AIM * per_step * dt / horizon
         solve = ConstraintSolve(
             fluid, self._tables(), kind="divergence", dt=dt, base=P.p, pressure=pv,
             wall_velocity=fluid.walls.velocity, tolerance=aim,
             min_neighbours=self.min_neighbours, accept=per_step, start_error=self._rate,
-            coarse=coarse, coarse_always=self.coarse_always, arrays=self._arrays)
+            coarse=coarse, coarse_always=self.coarse_always, arrays=self._arrays,
+            release_step=self._nominal_dt)
         div = solve.run()
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
-        _drop_unheld(P.p, dens_idle, solve.active)
+        _drop_unheld(P.p, idle[P.ids], solve.active)
         # the viscosity switch of the next step reads the compression left in the final
         # velocities (the solve's residual D rho / Dt = -rho div v), not that of v* before
         # this solve removed it, beyond the solve's own noise (DIV_FLOOR)
@@ -330,6 +361,40 @@ class DFSPH(Solver):
                          fluid.all_vel)
         self._nonpressure()
         self._record(dt, horizon, dens, div, res_aim=aim)
+
+    def _kick_pressure(self, dp: np.ndarray, dt: float) -> None:
+        """P.p += dp and the velocity change it makes over dt, BK's pressure force with the
+        images carrying their source's stiffness (the solves' push)."""
+        fluid = self.fluid
+        P = fluid.particles
+        q_all = np.empty(fluid.all_pos.shape[0])
+        with_images(dp / (P.rho * P.rho), P.n, fluid.ghosts.src, q_all)
+        push(q_all, P.n, fluid.grid.nbr, fluid.grid.count, self._grad, -dt * fluid.config.mass,
+             P.vel, True)
+        P.p += dp
+
+    def _position_correction(self, v_star: np.ndarray, p_star: np.ndarray, dt: float):
+        """The velocity and pressure after a density solve that corrects positions only: the
+        drift takes the solve's velocities, and then the particles go on with v* and the
+        pressure p* that made it (warm start), except where the solve released the pressure of
+        a particle at a free surface (fewer than min_neighbours neighbours or a density under
+        FREE_SURFACE_DENSITY rho0): there the release is kept, and the liquid separates. The
+        solve's pressure change is kept, by particle id, as the next flow step's start."""
+        fluid, cfg = self.fluid, self.fluid.config
+        P = fluid.particles
+        if self._dpos.shape[0] != P.n:
+            self._dpos = np.zeros(P.n)
+        self._dpos[P.ids] = P.p - p_star
+        surface = (fluid.grid.count < self.min_neighbours) | (
+            P.rho < FREE_SURFACE_DENSITY * cfg.rest_density)
+        released = surface & (P.p <= 0.0) & (p_star > 0.0)
+        v_solve, p_solve = P.vel.copy(), P.p.copy()
+        P.vel[:], P.p[:] = v_star, p_star
+        if released.any():
+            self._kick_pressure(np.where(released, -p_star, 0.0), dt)
+        v_next, p_next = P.vel.copy(), P.p.copy()
+        P.vel[:], P.p[:] = v_solve, p_solve        # the drift's
+        return v_next, p_next
 
     def _coarse_level(self):
         """The solves' coarse level in the steps of a slow liquid (_slow) at least
