@@ -31,6 +31,7 @@ SOLVERS = SOLVER_NAMES
 KERNELS = ("poly6_spiky", "wendland_c2")
 PRESSURE_LAWS = ("linear", "tait")
 INTEGRATORS = ("kdk", "euler")
+DENSITY_MODELS = ("summation", "continuity")
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,13 @@ class SimConfig:
                           "smoothing kernels: poly6 density + spiky gradient, or Wendland C2 for both")
     pressure_law: str = _choice("linear", PRESSURE_LAWS,
                                 "WCSPH equation of state: p = c0^2 (rho - rho0) or Tait (gamma = 7)")
+    density_model: str = _choice("summation", DENSITY_MODELS,
+                                 "WCSPH: density by the kernel sum over the neighbours "
+                                 "(summation) or by the continuity equation with delta-SPH "
+                                 "density diffusion (continuity)")
+    density_diffusion: float = _num(0.1, 0.0, 1.0, "1",
+                                    "WCSPH with density_model continuity: delta of the "
+                                    "delta-SPH density diffusion, delta h c0 (0 = off)")
     sound_speed: float = _num(0.0, 0.0, 1e4, "m/s",
                               "numerical speed of sound c0; 0 = sound_speed_factor x sqrt(2 g H_ref)")
     sound_speed_factor: float = _num(10.0, 1.0, 100.0, "1",

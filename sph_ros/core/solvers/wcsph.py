@@ -3,11 +3,21 @@
 Pressure from the density error through an equation of state with a numerical speed of sound
 c0 (about 10x the flow speed, so density varies ~1 %); explicit symplectic time integration
 (kick-drift-kick or symplectic Euler) with the time step limited by the speed of sound.
+
+Density (SimConfig.density_model): the kernel sum over the neighbours at the new positions
+(summation, the default), or the continuity equation with delta-SPH density diffusion
+(continuity.py), advanced over the step with the velocities that drift the particles
+(rho += dt d rho/dt at the new positions and the drift's velocities). The continuity density
+starts from the kernel sum, raised to rho0 where the sum is short of it (a free surface,
+whose kernel is cut: the liquid there is at the surface's pressure, zero).
 """
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from ..continuity import continuity_rate
 from ..density import equation_of_state
 from ..integrate import kick, norm2_max_sum
 from .base import Solver
@@ -27,14 +37,42 @@ class WCSPH(Solver):
         self._eos = equation_of_state(self.fluid.config.pressure_law)
 
     def initialise(self) -> None:
-        self.fluid.update_neighbours()
+        fluid = self.fluid
+        fluid.update_neighbours()
+        fluid.compute_density()
+        if fluid.config.density_model == "continuity":
+            P = fluid.particles
+            np.maximum(P.rho, fluid.config.rest_density, out=P.rho)
+            fluid.set_density(P.rho)
         self._accelerations()
         self._vmax2 = norm2_max_sum(self.fluid.particles.vel)[0]
+
+    def _density(self, dt: float) -> None:
+        """The density of the new positions: the kernel sum, or rho + dt d rho/dt."""
+        fluid = self.fluid
+        cfg, P = fluid.config, fluid.particles
+        if cfg.density_model != "continuity":
+            fluid.compute_density()
+            return
+        n = P.n
+        # images carry their source's density continued hydrostatically through the wall
+        rho_all = fluid.density_with_images(P.rho)
+        drho = np.empty(n)
+        with_div = fluid.switched_viscosity
+        div = np.empty(n if with_div else 0)
+        b = fluid.frame.body_force(cfg.gravity)[:6] if not fluid.frame.inertial else \
+            (0.0, -cfg.gravity, 0.0, 0.0, 0.0, 0.0)
+        continuity_rate[fluid.gradient_kernel, with_div](
+            fluid.all_pos, fluid.all_vel, rho_all, n, fluid.grid.nbr, fluid.grid.count,
+            cfg.mass, cfg.support, cfg.density_diffusion * cfg.h * cfg.c0,
+            cfg.rest_density / cfg.c0 ** 2, *b, drho, div)
+        fluid.set_density(P.rho + dt * drho)
+        if with_div:
+            fluid.set_divergence(div)
 
     def _accelerations(self) -> None:
         fluid = self.fluid
         cfg, P = fluid.config, fluid.particles
-        fluid.compute_density()
         self._eos(P.rho, cfg.rest_density, cfg.c0, cfg.clamp_negative_pressure, P.p)
         fluid.non_pressure_acceleration(P.acc)
         # the viscosities ride in the pressure pair loop: one traversal for every pair force
@@ -60,6 +98,7 @@ class WCSPH(Solver):
         vmax2, vsum2 = kick(P.vel, P.acc, 0.5 * dt if kdk else dt)
         fluid.drift(dt)
         fluid.update_neighbours()
+        self._density(dt)
         self._accelerations()
         if kdk:
             vmax2, vsum2 = kick(P.vel, P.acc, 0.5 * dt)
