@@ -52,6 +52,8 @@ PLATEAU = (3.5, 5.0)           # [T] of the P1 plateau
 IMPACT_LEVEL = 0.3             # p / (rho g H) that marks the first impact on P1
 FALL_BACK = 0.1                # run-up below its peak by this [H]: it has fallen back
 RIGHT = WALLS.index("right")
+FRAME_RATE = 60.0              # [Hz] the node's default frame rate: P1 is also read once a frame
+ROUGH_WINDOW = (2.6, 6.0)      # [T] of the per-frame roughness and the wall-force peak
 
 
 # The full plan runs each case again at these multiples of its dx: the impact is chaotic, and
@@ -129,16 +131,42 @@ def run_case(case: Case, max_wall_s: float) -> dict:
                                 **dict(case.config))
     scale = time_scale(sim.config.gravity)
     T = np.round(np.arange(T_STEP, T_END + 1e-9, T_STEP), 10)
-    rec = run(sim, case.label, duration=T[-1] * scale, sample_times=T * scale, observe=observe,
+    frames = np.arange(1, int(T[-1] * scale * FRAME_RATE) + 1) / FRAME_RATE
+    times = np.unique(np.concatenate([T * scale, frames]))
+    rec = run(sim, case.label, duration=T[-1] * scale, sample_times=times, observe=observe,
               progress=Progress(case.label), max_wall_s=max_wall_s)
     Progress(case.label).done(f"{rec.steps} steps, {rec.wall_s:.1f} s"
                               + (f" ({'; '.join(rec.lost)})" if rec.lost else ""))
+    t = np.array([s["t"] for s in rec.samples])
+    on_grid = np.isin(np.round(t / scale, 10), T) if t.size else np.zeros(0, bool)
+    on_frame = _nearest_match(t, frames)
     series = {k: np.array([s[k] for s in rec.samples]) for k in
               ("P1", "P2", "P1_floor", "P2_floor", "runup_top", "runup_jet", "front", "force_right")}
-    series["T"] = np.array([s["t"] for s in rec.samples]) / scale
+    frame_series = {"T_frames": t[on_frame] / scale, "P1_frames": series["P1"][on_frame]}
+    series = {k: v[on_grid] for k, v in series.items()}
+    series["T"] = t[on_grid] / scale
+    series.update(frame_series)
     return {"solver": case.solver, "per_height": case.per_height, "dx": case.dx,
             "config": dict(case.config), **scores(series, sim.container[1] / H), **_cost(rec),
             "series": series}
+
+
+def _nearest_match(t: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """Mask of the entries of t that are one of `targets` (to 1e-9 s)."""
+    if t.size == 0 or targets.size == 0:
+        return np.zeros(t.shape, bool)
+    k = np.clip(np.searchsorted(targets, t), 1, targets.size - 1)
+    near = np.minimum(np.abs(t - targets[k - 1]), np.abs(t - targets[k]))
+    return near < 1e-9
+
+
+def roughness(p: np.ndarray) -> float:
+    """mean |p_k - (p_{k-1} + p_{k+1}) / 2| / mean p: the frame-to-frame noise of a reading
+    relative to its level (0 for a straight line; about 1 for a reading that alternates
+    between 0 and twice its mean)."""
+    if p.size < 3 or not np.mean(p) > 0.0:
+        return math.nan
+    return float(np.mean(np.abs(p[1:-1] - 0.5 * (p[:-2] + p[2:]))) / np.mean(p))
 
 
 def scores(s: dict, lid: float = math.inf) -> dict:
@@ -146,7 +174,8 @@ def scores(s: dict, lid: float = math.inf) -> dict:
     T = s["T"]
     out = {"P1_error": math.nan, "P2_error": math.nan, "plateau": math.nan,
            "first_impact": math.nan, "front_T2": math.nan, "plateau_floor": math.nan,
-           "first_impact_floor": math.nan}
+           "first_impact_floor": math.nan, "P1_roughness": math.nan,
+           "force_peak": math.nan}
     if T.size == 0:
         return {**out, **_run_up_scores(T, np.zeros(0), "top", lid),
                 **_run_up_scores(T, np.zeros(0), "jet", lid)}
@@ -167,6 +196,14 @@ def scores(s: dict, lid: float = math.inf) -> dict:
             out[key] = float(T[hit[0]])
     if T[-1] >= 2.0:
         out["front_T2"] = float(np.interp(2.0, T, s["front"]))
+    if T[-1] >= ROUGH_WINDOW[1]:
+        if "P1_frames" in s:
+            Tf = s["T_frames"]
+            win = (Tf >= ROUGH_WINDOW[0]) & (Tf <= ROUGH_WINDOW[1])
+            out["P1_roughness"] = roughness(s["P1_frames"][win])
+        if "force_right" in s:
+            win = (T >= ROUGH_WINDOW[0]) & (T <= ROUGH_WINDOW[1])
+            out["force_peak"] = float(np.max(s["force_right"][win]))
     out.update(_run_up_scores(T, s["runup_top"], "top", lid))
     out.update(_run_up_scores(T, s["runup_jet"], "jet", lid))
     return out
