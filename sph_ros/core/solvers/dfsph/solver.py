@@ -127,12 +127,6 @@ EXPLICIT_SHARE = 0.25      # the base artificial viscosity is explicit in steps 
                            # artificial_viscosity = 1 gained 5 % mechanical energy (bound 1 %);
                            # the default 0.05 sits at 0.2 of the limit in a dam break at
                            # dx = 0.02 m once it flows (2 ms steps)
-DIV_FLOOR = 3.0            # the viscosity switch reads only the compression beyond this many
-                           # times what the divergence solve may leave (divergence_tolerance /
-                           # dt): below it the residual is the solve's noise, which at
-                           # SWITCH_SCALE 0.005 raised the mean alpha of the collapsing column
-                           # from 0.06 to 0.21 and slowed the dam break's surge front (x/H at
-                           # T = 2: 4.533 instead of 4.571 at H/40); with it 0.07 and 4.571-4.574
 _EMPTY = np.zeros(0)
 
 
@@ -349,10 +343,12 @@ class DFSPH(Solver):
         _drop_unheld(P.p, idle[P.ids], solve.active)
         # the viscosity switch of the next step reads the compression left in the final
         # velocities (the solve's residual D rho / Dt = -rho div v), not that of v* before
-        # this solve removed it, beyond the solve's own noise (DIV_FLOOR)
+        # this solve removed it. All of it: with the density solve a position correction the
+        # residual is the flow's, not the solve's noise, and read beyond 3 x the tolerance (as
+        # the solve's noise once had to be) the impact kept too little of the switch's
+        # dissipation: the run-up jet reached 2.26-2.32 H at H/80 (2.16-2.25 H reading all)
         if fluid.switched_viscosity:
-            fluid.set_divergence(np.minimum(-solve.e * (cfg.mass / self.m_rho) / P.rho
-                                            + DIV_FLOOR * cfg.divergence_tolerance / dt, 0.0))
+            fluid.set_divergence(np.minimum(-solve.e * (cfg.mass / self.m_rho) / P.rho, 0.0))
         vmax2, vsum2 = norm2_max_sum(P.vel)
         fluid.check_finite(vsum2, "velocities")
         self._vmax2 = vmax2
