@@ -213,7 +213,8 @@ def test_validation_rows_keep_the_first_spacing_and_the_range_over_all(monkeypat
         score = {1.0: 0.30, 0.995: 0.20, 1.005: 0.40}[case.spacing]
         return {"solver": case.solver, "per_height": case.per_height, "P1_error": score,
                 "plateau": 0.5 + score, "first_impact": 2.7,
-                "jet_peak": math.nan if case.spacing == 1.005 else 2.0, "series": case.spacing}
+                "jet_peak": math.nan if case.spacing == 1.005 else 2.0,
+                "P1_roughness": 2 * score, "force_peak": 1.0, "series": case.spacing}
 
     monkeypatch.setattr(validation, "run_case", fake_run)
     rows = validation.benchmark(["dfsph"], [40], 1.0, spacings=(1.0, 0.995, 1.005))
@@ -225,7 +226,31 @@ def test_validation_rows_keep_the_first_spacing_and_the_range_over_all(monkeypat
     assert row["plateau_range"] == "0.7–0.9"
     assert row["first_impact_range"] == "2.7–2.7"
     assert row["jet_peak_range"] is None
+    assert (row["P1_roughness_min"], row["P1_roughness_max"]) == (0.4, 0.8)
+    assert math.isnan(row["jet_peak_max"])
     assert "P1_error_range" not in validation.benchmark(["dfsph"], [40], 1.0)[0]
+
+
+def test_roughness_reads_frame_to_frame_noise_relative_to_the_level():
+    # a straight line (however steep) is smooth; a reading alternating 0, 2m reads 2 (each
+    # sample sits 2m off its neighbours' mean, relative to the mean m); a level reading with
+    # one spike of height s reads 1.5 s / (n m) (the spike and its two neighbours)
+    assert validation.roughness(np.linspace(0.2, 1.0, 50)) == pytest.approx(0.0, abs=1e-12)
+    assert validation.roughness(np.tile([0.0, 2.0], 25)) == pytest.approx(2.0)
+    p = np.full(50, 0.5)
+    p[20] += 0.4
+    assert validation.roughness(p) == pytest.approx(
+        (0.4 + 2 * 0.2) / 48 / np.mean(p), rel=1e-12)
+    assert math.isnan(validation.roughness(np.zeros(10)))
+
+
+def test_the_solver_ratios_take_each_solvers_worst_run():
+    rows = [{"solver": "wcsph", "per_height": 40, "P1_roughness_max": 0.2, "force_peak_max": 0.5},
+            {"solver": "dfsph", "per_height": 40, "P1_roughness_max": 0.3, "force_peak_max": 1.5},
+            {"solver": "dfsph", "per_height": 80, "P1_roughness": 0.1, "force_peak": 1.0}]
+    (r,) = validation.solver_ratios(rows)
+    assert r["per_height"] == 40
+    assert r["roughness_ratio"] == pytest.approx(1.5) and r["force_ratio"] == pytest.approx(3.0)
 
 
 def test_run_up_separates_the_jet_from_detached_drops():

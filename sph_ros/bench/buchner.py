@@ -75,3 +75,12 @@ P2 = np.array([
     (7.06523, 0.00846), (7.30951, 0.00099), (7.52047, 0.01136),
 ])
 MEASURED = {"P1": P1, "P2": P2}
+
+# Marrone et al. (2011)'s delta-SPH P1 at H/dx = 40, 80 and 320 (the series digitised in
+# TrixiParticles.jl, validation/dam_break_2d/sim_pressure_sensor_P1.csv, commit d43a00ecf),
+# scored against P1 above as validation.scores scores a simulation: mean |p - p_exp| over
+# 2.4 <= T <= 6.4, plateau over 3.5 <= T <= 5, first T above 0.3 rho g H
+DELTA_SPH_REFERENCE = "Marrone et al. (2011), delta-SPH"
+DELTA_SPH = {40: {"P1_error": 0.134, "plateau": 0.551, "first_impact": 2.63},
+             80: {"P1_error": 0.123, "plateau": 0.554, "first_impact": 2.60},
+             320: {"P1_error": 0.111, "plateau": 0.567, "first_impact": 2.60}}

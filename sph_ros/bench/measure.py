@@ -124,11 +124,15 @@ def health(sim: Simulation) -> tuple[int, int]:
 def run(sim: Simulation, label: str, *, duration: float | None = None, steps: int | None = None,
         chunk: float = 0.02, sample_times=(), observe: Callable[[Simulation], dict] | None = None,
         events: Callable[[Simulation], None] | None = None, progress: Progress | None = None,
-        max_wall_s: float | None = None, max_density_error: float | None = None) -> RunRecord:
+        max_wall_s: float | None = None, max_density_error: float | None = None,
+        passing_times=()) -> RunRecord:
     """Advance `sim` until `duration` simulated seconds or `steps` sub-steps (whichever first).
 
     `sample_times` (simulated seconds from now, ascending) are hit exactly and `observe(sim)` is
-    recorded there (with the time); without them `observe` runs after every chunk. `events(sim)`
+    recorded there (with the time); without them `observe` runs after every chunk.
+    `passing_times` (ascending) are observed without cutting a step short: at the end of the
+    first sub-step that reaches each, with the time it ended (a sample grid finer than the
+    solver's step would otherwise set its step; the samples are flagged "passing"). `events(sim)`
     runs before every chunk (e.g. a resize). Resize clamp warnings are expected here and muted.
     `max_wall_s` stops a run that costs more wall time than that (a solver far slower than
     planned must not stall a whole benchmark), `max_density_error` one that has blown up without
@@ -140,6 +144,7 @@ def run(sim: Simulation, label: str, *, duration: float | None = None, steps: in
     sample_times = [float(t) for t in sample_times]
     t_end = t0 + duration if duration is not None else math.inf
     pending = [t0 + t for t in sample_times]
+    passing = [t0 + float(t) for t in passing_times]
     rec = RunRecord(label=label, n_start=sim.n)
     _check(sim, rec, t0)
     rec.energy_max = rec.energy_start = mechanical_energy(sim.diagnostics())
@@ -157,9 +162,24 @@ def run(sim: Simulation, label: str, *, duration: float | None = None, steps: in
                     events(sim)
                 target = min(sim.time + chunk, t_end, pending[0] if pending else math.inf)
                 tic, cpu_tic = time.perf_counter(), time.process_time()
-                sim.advance(target - sim.time)
+                while passing and passing[0] < target - 1e-12 and observe is not None:
+                    # whole sub-steps up to the next passing time inside this chunk
+                    if sim.time + sim.solver.max_dt() >= target:
+                        break
+                    sim.step()
+                    while passing and sim.time >= passing[0] - 1e-12:
+                        wall += time.perf_counter() - tic
+                        cpu += time.process_time() - cpu_tic
+                        rec.samples.append({"t": sim.time - t0, "passing": True, **observe(sim)})
+                        passing.pop(0)
+                        tic, cpu_tic = time.perf_counter(), time.process_time()
+                if target > sim.time:
+                    sim.advance(target - sim.time)
                 wall += time.perf_counter() - tic
                 cpu += time.process_time() - cpu_tic
+                while passing and sim.time >= passing[0] - 1e-12 and observe is not None:
+                    rec.samples.append({"t": sim.time - t0, "passing": True, **observe(sim)})
+                    passing.pop(0)
                 if not _check(sim, rec, t0):
                     break
                 if observe is not None and (not sample_times or

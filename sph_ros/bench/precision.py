@@ -1,17 +1,24 @@
-"""sph_bench precision: error against run time for every solver x kernel x dx x time-step policy.
+"""sph_bench precision: error against run time for every solver x kernel x resolution x
+time-step policy, on errors that rank the methods.
 
-Three measurements per setting:
-- dam break vs experiment: surge front Z(T) of a 1 m x 2 m column (n^2 = 2) against Martin &
-  Moyce (1952), RMS over their points with 0.4 <= T <= 2.5, as measured and after the best
-  constant gate delay (see experiments.py);
-- self-convergence: the same front against a run of the same solver and kernel at a finer dx
-  (the reference), RMS over a dense T grid in the same window;
-- hydrostatics: a 2 m x 1 m tank settled for a while; floor pressure vs rho0 g D (averaged over
-  the last third of the run, when sound waves have mostly decayed), density error, residual speed.
-Then the impact validation (validation.py): the dam break of Marrone et al. (2011) against
-Buchner's (2002) wall pressures, run-up, surge front and force on the far wall, per solver at
-plan.validation particles per column height.
+Work-precision, each error against wall seconds per simulated second of its run:
+- wall pressure: the dam break of Marrone et al. (2011) against Buchner's (2002) pressure at
+  P1 (validation.py), mean |p - p_exp| over 2.4 <= T <= 6.4, at H/dx = plan.impact
+  (quick 20, 40; full 20, 40, 80); Marrone's published delta-SPH error at H/40 and H/80 is the
+  reference line (buchner.DELTA_SPH);
+- sloshing: a tank L = 1 m wide, h = 0.5 m deep given a 0.1 m/s push in 0.05 s; the period of
+  the damped sinusoid fitted to the wall force over three periods (container.fit_period)
+  against linear theory, omega^2 = g k tanh(k h), k = pi / L: |T / T_lin - 1|;
+- hydrostatics: a 2 m x 1 m tank settled for a while; floor pressure against rho0 g D (averaged
+  over the last third of the run, when sound waves have mostly decayed): |p / rho0 g D - 1|.
+Tables only (their error does not tell one method from another):
+- dam break front Z(T) of a 1 m x 2 m column (n^2 = 2) against Martin & Moyce (1952), RMS
+  over their points with 0.4 <= T <= 2.5, as measured and after the best constant gate delay
+  (see experiments.py), and against the same solver and kernel at a finer dx.
+Then the validation table (validation.py) at plan.validation particles per column height, each
+case at the spacings plan.validation_spacings.
 Cost is wall seconds per simulated second of each run (after JIT: a warm-up run goes first).
+DFSPH has no integrator choice: its runs take the kdk policies only.
 """
 from __future__ import annotations
 
@@ -25,7 +32,7 @@ import numpy as np
 from sph_ros.core import SimConfig, Simulation
 from sph_ros.core.config import KERNELS, SOLVERS
 
-from . import experiments, gauges, machine, report, validation
+from . import buchner, container, experiments, gauges, machine, report, validation
 from .measure import RunRecord, run, solver_available
 from .policy import DEFAULT as DEFAULT_POLICY
 from .policy import Policy, sweep
@@ -34,6 +41,10 @@ from .progress import Progress
 COLUMN = 1.0                                   # a: column width [m]; the scene's default
 DAM = dict(column_width=COLUMN, column_height=2.0 * COLUMN, width=4.0, height=3.0)
 TANK = dict(depth=1.0, width=2.0, height=1.5)
+SLOSH = dict(depth=0.5, width=1.0, height=0.9)  # h / L = 0.5
+SLOSH_PUSH = (0.1, 2.0)                        # container speed [m/s] reached at [m/s^2]
+SLOSH_SETTLE = 0.2                             # [s] at rest before the push
+SLOSH_PERIODS = 3                              # periods fitted
 T_GRID = np.round(np.arange(0.0, experiments.T_WINDOW[1] + 1e-9, 0.05), 10)
 MAX_DELAY_T = 0.5                              # largest gate delay the fit may use
 POLICIES = tuple(sweep((1.0, 2.0)))
@@ -45,23 +56,34 @@ VALIDATION_SPACINGS = validation.SPACINGS
 
 @dataclass(frozen=True)
 class Plan:
-    dx: tuple
+    dx: tuple              # dam break front and hydrostatics spacings [m]
     reference_dx: float
     settle: float          # tank settling time [s]
     max_wall_s: float      # per run: a setting slower than this is reported as stopped
     policies: tuple = POLICIES
-    validation: tuple = (40, 80)   # particles per column height of the Buchner dam break
+    validation: tuple = (40, 80)   # particles per column height of the Buchner table
     validation_spacings: tuple = VALIDATION_SPACINGS   # its runs per case (multiples of dx)
     validation_config: tuple = ()  # (field, value) SimConfig overrides of its runs
+    impact: tuple = (20, 40, 80)   # particles per column height of the P1 work-precision
+    slosh_dx: tuple = (0.04, 0.02, 0.01)   # sloshing tank spacings [m]
 
 
 QUICK = Plan(dx=(0.1, 0.05), reference_dx=0.025, settle=1.0, max_wall_s=30.0,
              policies=(DEFAULT_POLICY, Policy("kdk", 2.0), Policy("euler", 1.0)),
-             validation=(40,), validation_spacings=(1.0,))
+             validation=(40,), validation_spacings=(1.0,), impact=(20, 40),
+             slosh_dx=(0.05, 0.025))
 FULL = Plan(dx=(0.08, 0.04, 0.02), reference_dx=0.01, settle=3.0, max_wall_s=1800.0)
 
 
-# ---- the two runs -------------------------------------------------------------------------------
+def policies_of(solver: str, policies) -> list[Policy]:
+    """The policies a solver runs: DFSPH has no integrator choice (its kdk and euler runs are
+    the same run), so it takes the kdk ones."""
+    if solver == "dfsph":
+        return [p for p in policies if p.integrator == "kdk"]
+    return list(policies)
+
+
+# ---- the runs -------------------------------------------------------------------------------
 def dam_break(solver: str, kernel: str, dx: float, policy: Policy, max_wall_s: float
               ) -> tuple[RunRecord, np.ndarray]:
     """Run the dam break through T = 2.5; returns the record and Z on T_GRID (NaN if cut short)."""
@@ -106,6 +128,46 @@ def hydrostatics(solver: str, kernel: str, dx: float, policy: Policy, settle: fl
             "note": "; ".join(rec.lost)}
 
 
+def sloshing(solver: str, kernel: str, dx: float, policy: Policy, max_wall_s: float) -> dict:
+    """The first sloshing mode's period against linear theory (module docstring)."""
+    sim = Simulation.from_scene("tank", dx=dx, solver=solver, kernel=kernel, **policy.config(),
+                                **SLOSH)
+    g = sim.config.gravity
+    T0 = container.first_mode_period(SLOSH["width"], SLOSH["depth"], g)
+    label = f"sloshing {solver}/{kernel} dx={dx:g} {policy.name}"
+    settled = run(sim, label, duration=SLOSH_SETTLE, max_wall_s=max_wall_s)
+    speed, accel = SLOSH_PUSH
+    sim.set_container_motion(velocity=(speed, 0.0), acceleration=accel)
+    push = speed / accel
+    times = push + np.arange(1, 50 * SLOSH_PERIODS + 1) * T0 / 50
+    # the wall force of a sample is the mean over the advance() call that ends there: one
+    # call per sample interval
+    rec = run(sim, label, duration=times[-1], sample_times=times, progress=Progress(label),
+              observe=lambda s: {"force": s.diagnostics()["wall_force_x"]},
+              max_wall_s=max_wall_s, chunk=T0 / 50)
+    _done(label, rec)
+    wall, sim_time = settled.wall_s + rec.wall_s, settled.sim_time + rec.sim_time
+    lost = settled.lost + rec.lost
+    period = math.nan
+    if not lost and len(rec.samples) == len(times):
+        t = np.array([s["t"] for s in rec.samples])
+        period = container.fit_period(t, np.array([s["force"] for s in rec.samples]), T0)
+    return {"solver": solver, "kernel": kernel, "dx": dx, "policy": policy.name,
+            "particles": sim.n, "steps": settled.steps + rec.steps,
+            "wall_per_sim_s": wall / sim_time if sim_time > 0 else math.nan,
+            "period_linear": T0, "period": period, "period_error": period / T0 - 1.0,
+            "note": "; ".join(lost)}
+
+
+def impact(solver: str, kernel: str, per_height: int, policy: Policy, max_wall_s: float,
+           config: tuple = ()) -> dict:
+    """The Buchner dam break at H / per_height with this kernel and policy (validation.py)."""
+    settings = (("kernel", kernel), *policy.config().items(), *config)
+    row = validation.run_case(validation.Case(solver, per_height, 1.0, tuple(settings)),
+                              max_wall_s)
+    return {**row, "kernel": kernel, "policy": policy.name}
+
+
 def _done(label: str, rec: RunRecord) -> None:
     Progress(label).done(f"{rec.steps} steps, {rec.wall_s:.1f} s"
                          + (f" ({'; '.join(rec.lost)})" if rec.lost else ""))
@@ -137,25 +199,28 @@ def _rms(e) -> float:
 
 # ---- the benchmark -------------------------------------------------------------------------------
 def benchmark(plan: Plan, validation_only: bool = False) -> dict:
-    dam_rows, tank_rows, skipped = [], [], []
+    dam_rows, tank_rows, slosh_rows, wp_rows, skipped = [], [], [], [], []
     available = [s for s in SOLVERS if not solver_available(s)]
     impact_rows = validation.benchmark(available, plan.validation, plan.max_wall_s,
                                        plan.validation_spacings, plan.validation_config)
     if validation_only:
         return {"dam_break": dam_rows, "hydrostatics": tank_rows, "impact": impact_rows,
-                "skipped": skipped}
+                "sloshing": slosh_rows, "impact_precision": wp_rows, "skipped": skipped}
+    default_kernel = SimConfig().kernel
+    done = {(r["solver"], r["per_height"]): r for r in impact_rows}   # runs at dx x 1
     for solver in SOLVERS:
         why = solver_available(solver)
         if why:
             skipped.append({"solver": solver, "reason": why})
             continue
+        policies = policies_of(solver, plan.policies)
         for kernel in KERNELS:
             _warm_up(solver, kernel)
             rec, Z_ref = dam_break(solver, kernel, plan.reference_dx, DEFAULT_POLICY,
                                    plan.max_wall_s)
             dam_rows.append(_dam_row(solver, kernel, plan.reference_dx, DEFAULT_POLICY, rec,
                                      Z_ref, None, reference=True))
-            for policy in plan.policies:
+            for policy in policies:
                 for dx in plan.dx:
                     rec, Z = dam_break(solver, kernel, dx, policy, plan.max_wall_s)
                     dam_rows.append(_dam_row(solver, kernel, dx, policy, rec, Z, Z_ref))
@@ -163,17 +228,25 @@ def benchmark(plan: Plan, validation_only: bool = False) -> dict:
                                       "policy": policy.name,
                                       **hydrostatics(solver, kernel, dx, policy, plan.settle,
                                                      plan.max_wall_s)})
+                for dx in plan.slosh_dx:
+                    slosh_rows.append(sloshing(solver, kernel, dx, policy, plan.max_wall_s))
+                for k in plan.impact:
+                    reuse = (kernel == default_kernel and policy == DEFAULT_POLICY
+                             and not plan.validation_config and (solver, k) in done)
+                    row = ({**done[solver, k], "kernel": kernel, "policy": policy.name}
+                           if reuse else impact(solver, kernel, k, policy, plan.max_wall_s))
+                    wp_rows.append(_impact_row(row))
         if solver == "dfsph":
             # BK's per-step divergence test, against the flow horizon of the default
             # (docs/dfsph.md, "A liquid at rest")
-            kernel = SimConfig().kernel
             for dx in plan.dx:
-                tank_rows.append({"solver": "dfsph, per-step test", "kernel": kernel, "dx": dx,
-                                  "policy": DEFAULT_POLICY.name,
-                                  **hydrostatics(solver, kernel, dx, DEFAULT_POLICY, plan.settle,
-                                                 plan.max_wall_s, divergence_horizon=False)})
+                tank_rows.append({"solver": "dfsph, per-step test", "kernel": default_kernel,
+                                  "dx": dx, "policy": DEFAULT_POLICY.name,
+                                  **hydrostatics(solver, default_kernel, dx, DEFAULT_POLICY,
+                                                 plan.settle, plan.max_wall_s,
+                                                 divergence_horizon=False)})
     return {"dam_break": dam_rows, "hydrostatics": tank_rows, "impact": impact_rows,
-            "skipped": skipped}
+            "sloshing": slosh_rows, "impact_precision": wp_rows, "skipped": skipped}
 
 
 def _warm_up(solver: str, kernel: str) -> None:
@@ -198,6 +271,17 @@ def _dam_row(solver, kernel, dx, policy, rec: RunRecord, Z, Z_ref, reference=Fal
     return row
 
 
+IMPACT_KEYS = ("solver", "kernel", "policy", "per_height", "dx", "particles", "steps",
+               "wall_s", "wall_per_sim_s", "P1_error", "plateau", "first_impact",
+               "P1_roughness", "force_peak", "jet_peak", "note")
+
+
+def _impact_row(row: dict) -> dict:
+    """A validation run's scores and cost, without its series (the validation table keeps
+    those of its own runs)."""
+    return {k: row.get(k) for k in IMPACT_KEYS}
+
+
 DAM_COLUMNS = [("solver", "solver", ""), ("kernel", "kernel", ""), ("dx [m]", "dx", "g"),
                ("policy", "policy", ""), ("particles", "particles", "d"), ("steps", "steps", "d"),
                ("mean dt [ms]", "mean_dt_ms", ".3f"), ("wall s / sim s", "wall_per_sim_s", ".2f"),
@@ -214,28 +298,49 @@ TANK_COLUMNS = [("solver", "solver", ""), ("kernel", "kernel", ""), ("dx [m]", "
                 ("mean density error", "density_error_mean", ".3%"),
                 ("max density error", "density_error_max", ".2%"),
                 ("residual speed / √(gD)", "residual_speed", ".4f"), ("note", "note", "")]
+SLOSH_COLUMNS = [("solver", "solver", ""), ("kernel", "kernel", ""), ("dx [m]", "dx", "g"),
+                 ("policy", "policy", ""), ("particles", "particles", "d"),
+                 ("steps", "steps", "d"), ("wall s / sim s", "wall_per_sim_s", ".2f"),
+                 ("period / linear − 1", "period_error", "+.2%"), ("note", "note", "")]
+IMPACT_COLUMNS = [("solver", "solver", ""), ("kernel", "kernel", ""), ("policy", "policy", ""),
+                  ("H/dx", "per_height", "d"), ("particles", "particles", "d"),
+                  ("steps", "steps", "d"), ("wall s / sim s", "wall_per_sim_s", ".2f"),
+                  ("P1 mean abs err", "P1_error", ".3f"), ("plateau", "plateau", ".3f"),
+                  ("first impact T", "first_impact", ".2f"),
+                  ("P1 roughness per frame", "P1_roughness", ".3f"),
+                  ("wall force peak [ρgH²]", "force_peak", ".2f"),
+                  ("jet peak [H]", "jet_peak", ".2f"), ("note", "note", "")]
+
+
+def _series(rows, key, label, absolute=False) -> dict:
+    out: dict = {}
+    for r in rows:
+        if r.get("reference"):
+            continue
+        e = r.get(key)
+        e = abs(e) if absolute and e is not None else e
+        out.setdefault((f"{r['solver']}/{r['kernel']}", r["policy"]), []).append(
+            (r["wall_per_sim_s"], e if e is not None else math.nan, label(r)))
+    return out
 
 
 def pareto_panels(result: dict) -> list[dict]:
-    def series(rows, key, absolute=False):
-        out: dict = {}
-        for r in rows:
-            if r.get("reference"):
-                continue
-            e = r.get(key)
-            e = abs(e) if absolute and e is not None else e
-            out.setdefault((f"{r['solver']}/{r['kernel']}", r["policy"]), []).append(
-                (r["wall_per_sim_s"], e if e is not None else math.nan, f"{r['dx']:g}"))
-        return out
+    """The work-precision panels: P1 error (with delta-SPH's), sloshing period error and
+    floor pressure error against cost."""
     return [
-        {"title": "dam break front vs Martin & Moyce\n(solid: as measured; dashed: after the "
-                  "fitted gate delay)", "ylabel": "RMS ΔZ (Z = x/a)",
-         "series": series(result["dam_break"], "exp_rms"),
-         "alt_series": series(result["dam_break"], "exp_rms_delayed")},
-        {"title": "dam break front vs finest-dx self reference", "ylabel": "RMS ΔZ",
-         "series": series(result["dam_break"], "ref_rms")},
+        {"title": "dam break against Buchner (2002): P1 pressure\n(dotted: Marrone et al. "
+                  "2011, δ-SPH)", "ylabel": "mean |p − p_exp| / ρgH, 2.4 ≤ T ≤ 6.4",
+         "series": _series(result.get("impact_precision", []), "P1_error",
+                           lambda r: f"H/{r['per_height']}"),
+         "references": [(v["P1_error"], f"δ-SPH H/{k}") for k, v in buchner.DELTA_SPH.items()
+                        if k <= 80]},
+        {"title": "sloshing tank h/L = 0.5: first-mode period\nagainst linear theory",
+         "ylabel": "|T / T_linear − 1|",
+         "series": _series(result.get("sloshing", []), "period_error",
+                           lambda r: f"{r['dx']:g}", absolute=True)},
         {"title": "tank at rest: floor pressure", "ylabel": "|p_floor / ρ0 g D − 1|",
-         "series": series(result["hydrostatics"], "floor_pressure_error", absolute=True)},
+         "series": _series(result["hydrostatics"], "floor_pressure_error",
+                           lambda r: f"{r['dx']:g}", absolute=True)},
     ]
 
 
@@ -263,22 +368,31 @@ def main(quick: bool, out: Path, dx: tuple | None = None, reference_dx: float | 
         print(text)
         return 0
     plot = report.pareto_plot(out / "precision.png", pareto_panels(result),
-                              f"sph_bench precision{' --quick' if quick else ''}: points labelled "
-                              "by dx [m]")
+                              f"sph_bench precision{' --quick' if quick else ''}: points "
+                              "labelled by H/dx (wall pressure) or dx [m]")
+    refs = "; ".join(f"H/{k}: {v['P1_error']:.3f}" for k, v in buchner.DELTA_SPH.items())
     md = [f"## Work-precision benchmark ({'quick' if quick else 'full'})", "",
           f"Machine: {machine.summary(info)}", "",
+          "Errors against wall seconds per simulated second (plot: "
+          f"{plot.name}, next to this file); DFSPH runs the kdk policies only (it has no "
+          "integrator choice).", "",
+          "### Wall pressure: dam break against Buchner (2002) at P1 (0.2 H)", "",
+          f"{buchner.DELTA_SPH_REFERENCE}, scored the same way: {refs}.", "",
+          report.table(result["impact_precision"], IMPACT_COLUMNS), "",
+          f"### Sloshing (tank {SLOSH['width']:g} m wide, {SLOSH['depth']:g} m deep, a "
+          f"{SLOSH_PUSH[0]:g} m/s push; period fitted over {SLOSH_PERIODS} periods)", "",
+          report.table(result["sloshing"], SLOSH_COLUMNS), "",
+          f"### Hydrostatics (tank {TANK['width']:g} m wide, {TANK['depth']:g} m deep, "
+          f"settled {plan.settle:g} s; floor pressure averaged over the last third)", "",
+          report.table(result["hydrostatics"], TANK_COLUMNS), "",
+          "### Dam break front (column 1 m x 2 m in a 4 m x 3 m container)", "",
           f"Experiment: {experiments.REFERENCE}; {len(experiments.surge_front())} points with "
           f"{experiments.T_WINDOW[0]} <= T <= {experiments.T_WINDOW[1]}. Gate delay fitted in "
           f"[0, {MAX_DELAY_T}] (T units). Self reference: dx = {plan.reference_dx:g} m, "
           f"policy {DEFAULT_POLICY.name}.", "",
-          "### Dam break (column 1 m x 2 m in a 4 m x 3 m container)", "",
-          report.table(result["dam_break"], DAM_COLUMNS), "",
-          f"### Hydrostatics (tank {TANK['width']:g} m wide, {TANK['depth']:g} m deep, "
-          f"settled {plan.settle:g} s; floor pressure averaged over the last third)", "",
-          report.table(result["hydrostatics"], TANK_COLUMNS), "", impact_md, ""]
+          report.table(result["dam_break"], DAM_COLUMNS), "", impact_md, ""]
     for s in result["skipped"]:
         md.append(f"Skipped solver `{s['solver']}`: {s['reason']}")
-    md.append(f"\nPlot: {plot.name} (next to this file)")
     text = "\n".join(md)
     plan_info = {**plan.__dict__, "policies": [p.name for p in plan.policies]}
     report.write(out, "precision", text, {"machine": info, "plan": plan_info, **result})

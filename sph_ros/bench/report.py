@@ -56,7 +56,9 @@ def pareto_figure(panels: list[dict], title: str):
     """The work-precision figure.
 
     panels: [{"title", "ylabel", "series": {(family, variant): [(cost, error, point_label)]},
-    optionally "alt_series" (same form, drawn dashed with open markers, e.g. a corrected error)}].
+    optionally "alt_series" (same form, drawn dashed with open markers, e.g. a corrected error)
+    and "references" [(error, label)]: published errors of another method at unknown cost,
+    drawn as labelled dotted lines}].
     A family (solver/kernel) keeps one colour, a variant (time-step policy) one marker; the
     points of a series (one setting at several resolutions) are joined by a line. The legend
     holds every series drawn in any panel. Point labels (dx) never overlap: each tries a few
@@ -90,6 +92,11 @@ def pareto_figure(panels: list[dict], title: str):
                 if not alt:
                     legend.setdefault(f"{key[0]}, {key[1]}", line)
                 labels += [(ax, x, y, s) for x, y, s in pts]
+        for value, text in panel.get("references", []):
+            ax.axhline(value, color="0.35", linestyle=":", linewidth=1.0)
+            ax.annotate(text, (1.0, value), xycoords=("axes fraction", "data"),
+                        xytext=(-3, 2), textcoords="offset points", ha="right", fontsize=6,
+                        color="0.35")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.xaxis.set_minor_formatter(NullFormatter())

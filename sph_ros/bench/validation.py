@@ -2,7 +2,10 @@
 
 A column H = 0.6 m high and 2H wide collapses in a tank 5.366 H long (1.8 m = 3H tall, closed:
 the container has a lid) and hits the far wall. Per solver and resolution (H/dx particles per
-column height) the run is sampled every 0.01 in T = t sqrt(g/H), through T = 6.5:
+column height) the run is read at the end of the step that passes each 0.01 in
+T = t sqrt(g/H), through T = 6.5 (a step is not cut short to land on the grid: a DFSPH step is
+longer than 0.01 T, and landing on it would set the step and the cost), and P1 also once a
+node frame (60 Hz), landed on as the node's advance() lands on its frames:
 
 - wall pressure at P1 (0.2 H above the floor) and P2 (584 mm), where the measured series
   belong, and at 6 mm and 30 mm, where other codes' simulations are published (buchner.py),
@@ -24,7 +27,8 @@ Scores against the measurement (the probes at 0.2 H and 584 mm): P1's mean |p_si
 over 2.4 <= T <= 6.4 (the simulated series interpolated to the measured times), its mean over
 the plateau 3.5 <= T <= 5 (measured 0.54), and the first time P1 exceeds 0.3 rho g H (measured
 2.55); for the run-up its peak, the time of the peak and the time it has fallen back by 0.1 H
-from the peak.
+from the peak. Over 2.6 <= T <= 6: the roughness of the per-frame P1 reading (roughness()), and
+the peak of the right-wall force.
 """
 from __future__ import annotations
 
@@ -59,7 +63,7 @@ ROUGH_WINDOW = (2.6, 6.0)      # [T] of the per-frame roughness and the wall-for
 # The full plan runs each case again at these multiples of its dx: the impact is chaotic, and
 # DFSPH's P1 error moves between runs whose spacing differs by under 1 % (0.26-0.36 at H/40)
 SPACINGS = (1.0, 0.995, 1.005)
-SPREAD_KEYS = ("P1_error", "plateau", "first_impact", "jet_peak")
+SPREAD_KEYS = ("P1_error", "plateau", "first_impact", "jet_peak", "P1_roughness", "force_peak")
 
 
 @dataclass(frozen=True)
@@ -132,38 +136,29 @@ def run_case(case: Case, max_wall_s: float) -> dict:
     scale = time_scale(sim.config.gravity)
     T = np.round(np.arange(T_STEP, T_END + 1e-9, T_STEP), 10)
     frames = np.arange(1, int(T[-1] * scale * FRAME_RATE) + 1) / FRAME_RATE
-    times = np.unique(np.concatenate([T * scale, frames]))
-    rec = run(sim, case.label, duration=T[-1] * scale, sample_times=times, observe=observe,
-              progress=Progress(case.label), max_wall_s=max_wall_s)
+    # the frames are landed on, as the node's advance() does; the T grid, finer than a DFSPH
+    # step, is read at the end of the step that passes each of its times
+    rec = run(sim, case.label, duration=T[-1] * scale, sample_times=frames,
+              passing_times=T * scale, observe=observe, progress=Progress(case.label),
+              max_wall_s=max_wall_s)
     Progress(case.label).done(f"{rec.steps} steps, {rec.wall_s:.1f} s"
                               + (f" ({'; '.join(rec.lost)})" if rec.lost else ""))
-    t = np.array([s["t"] for s in rec.samples])
-    on_grid = np.isin(np.round(t / scale, 10), T) if t.size else np.zeros(0, bool)
-    on_frame = _nearest_match(t, frames)
-    series = {k: np.array([s[k] for s in rec.samples]) for k in
-              ("P1", "P2", "P1_floor", "P2_floor", "runup_top", "runup_jet", "front", "force_right")}
-    frame_series = {"T_frames": t[on_frame] / scale, "P1_frames": series["P1"][on_frame]}
-    series = {k: v[on_grid] for k, v in series.items()}
-    series["T"] = t[on_grid] / scale
-    series.update(frame_series)
+    keys = ("P1", "P2", "P1_floor", "P2_floor", "runup_top", "runup_jet", "front", "force_right")
+    grid = [smp for smp in rec.samples if smp.get("passing")]
+    on_frames = [smp for smp in rec.samples if not smp.get("passing")]
+    series = {k: np.array([smp[k] for smp in grid]) for k in keys}
+    series["T"] = np.array([smp["t"] for smp in grid]) / scale
+    series["T_frames"] = np.array([smp["t"] for smp in on_frames]) / scale
+    series["P1_frames"] = np.array([smp["P1"] for smp in on_frames])
     return {"solver": case.solver, "per_height": case.per_height, "dx": case.dx,
             "config": dict(case.config), **scores(series, sim.container[1] / H), **_cost(rec),
             "series": series}
 
 
-def _nearest_match(t: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    """Mask of the entries of t that are one of `targets` (to 1e-9 s)."""
-    if t.size == 0 or targets.size == 0:
-        return np.zeros(t.shape, bool)
-    k = np.clip(np.searchsorted(targets, t), 1, targets.size - 1)
-    near = np.minimum(np.abs(t - targets[k - 1]), np.abs(t - targets[k]))
-    return near < 1e-9
-
-
 def roughness(p: np.ndarray) -> float:
     """mean |p_k - (p_{k-1} + p_{k+1}) / 2| / mean p: the frame-to-frame noise of a reading
-    relative to its level (0 for a straight line; about 1 for a reading that alternates
-    between 0 and twice its mean)."""
+    relative to its level (0 for a straight line; 2 for a reading that alternates between 0
+    and twice its mean)."""
     if p.size < 3 or not np.mean(p) > 0.0:
         return math.nan
     return float(np.mean(np.abs(p[1:-1] - 0.5 * (p[:-2] + p[2:]))) / np.mean(p))
@@ -244,8 +239,10 @@ def benchmark(solvers, resolutions, max_wall_s: float, spacings=(1.0,),
                 row["spacings"] = list(spacings)
                 for key in SPREAD_KEYS:
                     v = [r[key] for r in runs if np.isfinite(r[key])]
-                    row[f"{key}_range"] = (f"{min(v):.3g}–{max(v):.3g}" if len(v) == len(runs)
-                                           else None)
+                    whole = len(v) == len(runs)
+                    row[f"{key}_range"] = f"{min(v):.3g}–{max(v):.3g}" if whole else None
+                    row[f"{key}_min"] = min(v) if whole else math.nan
+                    row[f"{key}_max"] = max(v) if whole else math.nan
             rows.append(row)
     return rows
 
@@ -265,7 +262,10 @@ def rows_from_json(path) -> list[dict]:
 COLUMNS = [("solver", "solver", ""), ("H/dx", "per_height", "d"), ("particles", "particles", "d"),
            ("steps", "steps", "d"), ("wall s", "wall_s", ".1f"),
            ("P1 mean abs err 2.4–6.4", "P1_error", ".3f"), ("P1 plateau 3.5–5", "plateau", ".3f"),
-           ("first impact T", "first_impact", ".2f"), ("P2 mean abs err", "P2_error", ".3f"),
+           ("first impact T", "first_impact", ".2f"),
+           ("P1 roughness per frame", "P1_roughness", ".3f"),
+           ("right-wall force peak 2.6–6 [ρgH²]", "force_peak", ".2f"),
+           ("P2 mean abs err", "P2_error", ".3f"),
            ("front x/H at T=2", "front_T2", ".3f"),
            ("P1 plateau at 6 mm", "plateau_floor", ".3f"),
            ("first impact at 6 mm", "first_impact_floor", ".2f"),
@@ -275,7 +275,8 @@ COLUMNS = [("solver", "solver", ""), ("H/dx", "per_height", "d"), ("particles", 
            ("falls back by T", "jet_falls_T", ".2f"),
            ("over the spacings: P1 err", "P1_error_range", ""),
            ("plateau", "plateau_range", ""), ("first impact", "first_impact_range", ""),
-           ("jet peak", "jet_peak_range", ""), ("note", "note", "")]
+           ("jet peak", "jet_peak_range", ""), ("roughness", "P1_roughness_range", ""),
+           ("force peak", "force_peak_range", ""), ("note", "note", "")]
 MEASURED_ROW = {"solver": "Buchner (2002)", "plateau": float(np.mean(
     buchner.P1[(buchner.P1[:, 0] >= PLATEAU[0]) & (buchner.P1[:, 0] <= PLATEAU[1]), 1])),
     "first_impact": float(buchner.P1[np.flatnonzero(buchner.P1[:, 1] > IMPACT_LEVEL)[0], 0]),
@@ -288,6 +289,10 @@ def markdown(rows: list[dict], plot_name: str | None) -> str:
              f"{SCENE['width']:g} m x {SCENE['height']:g} m; T = t sqrt(g/H), pressure in "
              "rho g H (docs/validation.md says how each number is measured).", "",
              report.table([*rows, MEASURED_ROW], COLUMNS), ""]
+    ratios = solver_ratios(rows)
+    if ratios:
+        lines += ["DFSPH against WCSPH at the same resolution, the worst run of each over the "
+                  "spacings:", "", report.table(ratios, RATIO_COLUMNS), ""]
     spacings = {tuple(r["spacings"]) for r in rows if "spacings" in r}
     if spacings:
         lines.append("Ranges over the runs at dx x " + "; ".join(
@@ -296,6 +301,28 @@ def markdown(rows: list[dict], plot_name: str | None) -> str:
     if plot_name:
         lines.append(f"Plot: {plot_name} (next to this file)")
     return "\n".join(lines)
+
+
+RATIO_COLUMNS = [("H/dx", "per_height", "d"),
+                 ("P1 roughness per frame, DFSPH / WCSPH", "roughness_ratio", ".2f"),
+                 ("right-wall force peak, DFSPH / WCSPH", "force_ratio", ".2f")]
+
+
+def solver_ratios(rows: list[dict]) -> list[dict]:
+    """Per resolution run by both solvers: the worst (largest over the spacings) per-frame P1
+    roughness and wall-force peak of DFSPH over those of WCSPH."""
+    def worst(r, key):
+        return r.get(f"{key}_max", r.get(key, math.nan))
+    out = []
+    by = {(r["solver"], r["per_height"]): r for r in rows}
+    for k in sorted({r["per_height"] for r in rows}):
+        d, w = by.get(("dfsph", k)), by.get(("wcsph", k))
+        if d is None or w is None:
+            continue
+        out.append({"per_height": k,
+                    "roughness_ratio": worst(d, "P1_roughness") / worst(w, "P1_roughness"),
+                    "force_ratio": worst(d, "force_peak") / worst(w, "force_peak")})
+    return out
 
 
 def smooth(p: np.ndarray, window: int = 10) -> np.ndarray:
