@@ -297,6 +297,7 @@ class ConstraintSolve:
         else:
             np.copyto(self.e, self.start_error)
             self.emax = float(self.e.max()) if self.n else 0.0
+        self.initial_error = self.e.copy()   # each particle's error before the iterations
         self._setup()
         self._keep()
         if self.coarse is None:

@@ -92,6 +92,13 @@ DIVERGENCE_AIM = 0.3       # the divergence solve aims at this fraction of its t
                            # back as next step's compression; aimed at the tolerance itself the
                            # dam break at dx = 0.02 m took 3.2 density iterations a step over
                            # its first second, at 0.3 of it 1.7 (docs/dfsph.md, "Pressure")
+IMPACT_COMPRESSION_RATIO = 30  # a particle the step's own velocities (v*) would compress by more
+                           # than this x density_tolerance is in an impact: there the solve's
+                           # change is kept in the velocity, as in BK's step. Position-only
+                           # everywhere, the tongue's tip hit the far wall at 1.5 x the default
+                           # step and reached 25 % compression (BK: 6 %); at 10 x the wall
+                           # pressure's frame-to-frame roughness rose 2-3 fold, at 30 x it is
+                           # unchanged
 FREE_SURFACE_DENSITY = 0.98  # below this fraction of rho0 (a cut kernel) a particle is at a
                            # free surface: the density solve's release of its pressure is kept
 AIM_GROWTH = 1.1           # after a divergence solve that missed its aim the horizon is cut (to
@@ -317,7 +324,9 @@ class DFSPH(Solver):
         idle = np.zeros(P.n, dtype=bool)         # idle in the density solve, by particle id
         idle[P.ids[dens_solve.active == 0]] = True
         if position_only:
-            v_next, p_next = self._position_correction(v_star, p_star, dt)
+            limit = IMPACT_COMPRESSION_RATIO * cfg.density_tolerance * cfg.rest_density
+            impact = dens_solve.initial_error > limit
+            v_next, p_next = self._position_correction(v_star, p_star, impact, dt)
         # 4. drift, neighbours, density and factor at the new positions (the particles are
         # sorted into the new cells: per-particle arrays of the step so far are by id)
         fluid.drift(dt)
@@ -369,13 +378,17 @@ class DFSPH(Solver):
              P.vel, True)
         P.p += dp
 
-    def _position_correction(self, v_star: np.ndarray, p_star: np.ndarray, dt: float):
+    def _position_correction(self, v_star: np.ndarray, p_star: np.ndarray, impact: np.ndarray,
+                             dt: float):
         """The velocity and pressure after a density solve that corrects positions only: the
         drift takes the solve's velocities, and then the particles go on with v* and the
         pressure p* that made it (warm start), except where the solve released the pressure of
         a particle at a free surface (fewer than min_neighbours neighbours or a density under
-        FREE_SURFACE_DENSITY rho0): there the release is kept, and the liquid separates. The
-        solve's pressure change is kept, by particle id, as the next flow step's start."""
+        FREE_SURFACE_DENSITY rho0): there the release is kept, and the liquid separates; and
+        where a particle is in an impact (`impact`: v* compresses it by more than
+        IMPACT_COMPRESSION_RATIO x the tolerance), where the velocity itself is wrong, whose
+        change is kept whole. The solve's pressure change is kept, by particle id, as the next
+        flow step's start."""
         fluid, cfg = self.fluid, self.fluid.config
         P = fluid.particles
         if self._dpos.shape[0] != P.n:
@@ -386,8 +399,9 @@ class DFSPH(Solver):
         released = surface & (P.p <= 0.0) & (p_star > 0.0)
         v_solve, p_solve = P.vel.copy(), P.p.copy()
         P.vel[:], P.p[:] = v_star, p_star
-        if released.any():
-            self._kick_pressure(np.where(released, -p_star, 0.0), dt)
+        keep = np.where(impact, p_solve - p_star, np.where(released, -p_star, 0.0))
+        if keep.any():
+            self._kick_pressure(keep, dt)
         v_next, p_next = P.vel.copy(), P.p.copy()
         P.vel[:], P.p[:] = v_solve, p_solve        # the drift's
         return v_next, p_next
