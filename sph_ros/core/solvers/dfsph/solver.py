@@ -297,7 +297,16 @@ class DFSPH(Solver):
         horizon = self.divergence_horizon(dt)
         coarse = self._coarse_level()
 
-        # 2. v* = v + AV impulses + dt (a_np + a_p(warm start) + AV up to its explicit limit)
+        # 2. v* = v + AV impulses + dt (a_np + a_p(warm start) + AV up to its explicit limit);
+        # in a flow the density solve's stiffness starts from its last position correction,
+        # whose push rides in the same pair loop
+        position_only = not self._fresh
+        self._fresh = False
+        p_star = P.p.copy()
+        start = None
+        if position_only and not self._slow() and self._dpos.shape[0] == P.n:
+            start = np.maximum(self._dpos[P.ids], -P.p)
+            P.p += start
         acc = P.acc.copy()
         alpha_explicit = self._artificial_viscosity(dt)
         fluid.pressure_acceleration(fluid.with_ghosts(P.p, hydrostatic=True), acc,
@@ -305,14 +314,9 @@ class DFSPH(Solver):
                                     alpha=alpha_explicit)
         _, vsum2 = kick(P.vel, acc, dt)
         fluid.check_finite(vsum2, "velocities")
+        v_start = P.vel.copy()
 
-        # 3. constant-density solve; the images move with the wall velocity of the coming drift.
-        # In a flow its stiffness starts from the last step's position correction
-        v_star, p_star = P.vel.copy(), P.p.copy()
-        position_only = not self._fresh
-        self._fresh = False
-        if position_only and not self._slow() and self._dpos.shape[0] == P.n:
-            self._kick_pressure(np.maximum(self._dpos[P.ids], -P.p), dt)
+        # 3. constant-density solve; the images move with the wall velocity of the coming drift
         dens_solve = ConstraintSolve(
             fluid, self._tables(), kind="density", dt=dt, base=_EMPTY, pressure=P.p,
             wall_velocity=fluid.walls.velocity_for(dt),
@@ -326,7 +330,7 @@ class DFSPH(Solver):
         if position_only:
             limit = IMPACT_COMPRESSION_RATIO * cfg.density_tolerance * cfg.rest_density
             impact = dens_solve.initial_error > limit
-            v_next, p_next = self._position_correction(v_star, p_star, impact, dt)
+            v_next, p_next = self._position_correction(v_start, p_star, start, impact, dt)
         # 4. drift, neighbours, density and factor at the new positions (the particles are
         # sorted into the new cells: per-particle arrays of the step so far are by id)
         fluid.drift(dt)
@@ -367,28 +371,18 @@ class DFSPH(Solver):
         self._nonpressure()
         self._record(dt, horizon, dens, div, res_aim=aim)
 
-    def _kick_pressure(self, dp: np.ndarray, dt: float) -> None:
-        """P.p += dp and the velocity change it makes over dt, BK's pressure force with the
-        images carrying their source's stiffness (the solves' push)."""
-        fluid = self.fluid
-        P = fluid.particles
-        q_all = np.empty(fluid.all_pos.shape[0])
-        with_images(dp / (P.rho * P.rho), P.n, fluid.ghosts.src, q_all)
-        push(q_all, P.n, fluid.grid.nbr, fluid.grid.count, self._grad, -dt * fluid.config.mass,
-             P.vel, True)
-        P.p += dp
-
-    def _position_correction(self, v_star: np.ndarray, p_star: np.ndarray, impact: np.ndarray,
+    def _position_correction(self, v_start: np.ndarray, p_star: np.ndarray, start, impact,
                              dt: float):
         """The velocity and pressure after a density solve that corrects positions only: the
         drift takes the solve's velocities, and then the particles go on with v* and the
-        pressure p* that made it (warm start), except where the solve released the pressure of
-        a particle at a free surface (fewer than min_neighbours neighbours or a density under
-        FREE_SURFACE_DENSITY rho0): there the release is kept, and the liquid separates; and
-        where a particle is in an impact (`impact`: v* compresses it by more than
-        IMPACT_COMPRESSION_RATIO x the tolerance), where the velocity itself is wrong, whose
-        change is kept whole. The solve's pressure change is kept, by particle id, as the next
-        flow step's start."""
+        pressure p* that made it (the warm start), except where the solve released the
+        pressure of a particle at a free surface (fewer than min_neighbours neighbours or a
+        density under FREE_SURFACE_DENSITY rho0): there the release is kept, and the liquid
+        separates; and where a particle is in an impact (`impact`: v* compresses it by more
+        than IMPACT_COMPRESSION_RATIO x the tolerance): there the velocity itself is wrong, and
+        the solve's change is kept whole. `v_start` is v* with the push of the solve's
+        starting stiffness `start` (None: none), which is taken back. The solve's pressure
+        change is kept, by particle id, as the next flow step's start."""
         fluid, cfg = self.fluid, self.fluid.config
         P = fluid.particles
         if self._dpos.shape[0] != P.n:
@@ -397,14 +391,15 @@ class DFSPH(Solver):
         surface = (fluid.grid.count < self.min_neighbours) | (
             P.rho < FREE_SURFACE_DENSITY * cfg.rest_density)
         released = surface & (P.p <= 0.0) & (p_star > 0.0)
-        v_solve, p_solve = P.vel.copy(), P.p.copy()
-        P.vel[:], P.p[:] = v_star, p_star
-        keep = np.where(impact, p_solve - p_star, np.where(released, -p_star, 0.0))
-        if keep.any():
-            self._kick_pressure(keep, dt)
-        v_next, p_next = P.vel.copy(), P.p.copy()
-        P.vel[:], P.p[:] = v_solve, p_solve        # the drift's
-        return v_next, p_next
+        keep = np.where(impact, P.p - p_star, np.where(released, -p_star, 0.0))
+        change = keep if start is None else keep - start   # against v_start
+        v_next = v_start.copy()
+        if change.any():
+            q_all = np.empty(fluid.all_pos.shape[0])
+            with_images(change / (P.rho * P.rho), P.n, fluid.ghosts.src, q_all)
+            push(q_all, P.n, fluid.grid.nbr, fluid.grid.count, self._grad, -dt * cfg.mass,
+                 v_next, True)
+        return v_next, p_star + keep
 
     def _coarse_level(self):
         """The solves' coarse level in the steps of a slow liquid (_slow) at least
