@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sph_ros.core.kernels import kernel_dw_array, kernel_w_array
+from sph_ros.core.kernels import kernel_dw_array, kernel_w_array  # noqa: F401 (re-exported)
 
 
 def neighbour_sets(pos, radius):
@@ -78,4 +78,25 @@ def velocity_divergence(pos, vel, rho, images, img_vel, mass, kid, R):
         m = r > 0
         vr = np.einsum("ij,ij->i", allv[m] - vel[i], d[m])
         out[i] = mass * np.sum(vr * kernel_dw_array(kid, r[m], R) / r[m]) / rho[i]
+    return out
+
+
+def continuity_rate(pos, vel, rho, images, img_vel, img_rho, mass, kid, R, diffusion, rho0_c2,
+                    b):
+    """d rho_i / dt = rho_i sum_j V_j (v_i - v_j) . grad W_ij + diffusion sum_j V_j psi_ij .
+    grad W_ij, psi_ij = 2 (rho_j - rho_i - rho0 b . (x_j - x_i) / c0^2) (x_j - x_i) / r^2,
+    over fluid and images (V_j = m / rho_j, b a constant body acceleration)."""
+    allp, allv = np.vstack([pos, images]), np.vstack([vel, img_vel])
+    allrho = np.concatenate([rho, img_rho])
+    out = np.zeros(len(pos))
+    for i in range(len(pos)):
+        d = pos[i] - allp
+        r = np.linalg.norm(d, axis=1)
+        m = r > 0
+        gradW = kernel_dw_array(kid, r[m], R)[:, None] * d[m] / r[m][:, None]
+        V = mass / allrho[m]
+        cont = rho[i] * np.sum(V * np.einsum("ij,ij->i", vel[i] - allv[m], gradW))
+        rD = allrho[m] - rho[i] - rho0_c2 * (-d[m]) @ np.asarray(b)
+        psi = 2.0 * rD[:, None] * (-d[m]) / (r[m] ** 2)[:, None]
+        out[i] = cont + diffusion * np.sum(V * np.einsum("ij,ij->i", psi, gradW))
     return out

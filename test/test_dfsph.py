@@ -392,3 +392,21 @@ def test_the_flow_horizon_backs_off_where_its_aim_is_out_of_reach():
             previous = d
     assert misses > 0
     assert inside(sim)
+
+
+def test_a_step_cut_short_keeps_the_pressure_of_the_liquid_under_it():
+    # advance() cuts a step short to land on a frame or sample time. The active set's release
+    # test is measured over the step max_dt() allowed: measured over the short step itself,
+    # releasing a particle's pressure changes its error too little to keep it, and a step of
+    # 0.05 dt dropped the pressure of 12 % of the particles under more than 10 cm of water
+    # (56 of 458; a whole step: 12); here 1 of 536
+    sim = Simulation.from_scene("dam_break", dx=0.05, solver="dfsph")
+    sim.advance(1.5)
+    dt = sim.solver.max_dt()
+    p0 = sim.pressures
+    held = p0 > 0.2 * sim.config.rest_density * sim.config.gravity * 0.1
+    assert held.sum() > 300
+    sim.advance(0.05 * dt)
+    dropped = held & (sim.pressures == 0.0)
+    assert dropped.sum() < 0.02 * held.sum()
+

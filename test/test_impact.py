@@ -186,6 +186,30 @@ def test_coarse_dam_break_impact_obeys_the_physical_bounds(coarse_impact):
     assert np.all(s["force_right"][T < ritter_arrival] == 0.0)
 
 
+@pytest.fixture(scope="module")
+def impact_pair():
+    """The Buchner dam break at H/40 (3 200 particles) through T = 6.5 with each solver."""
+    return {solver: validation.run_case(validation.Case(solver, 40), max_wall_s=300.0)
+            for solver in SOLVERS}
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_the_dfsph_wall_pressure_is_as_smooth_as_wcsphs(impact_pair):
+    # Read once a 60 Hz frame over 2.6 <= T <= 6, the P1 pressure's frame-to-frame roughness
+    # (validation.roughness) and the peak of the right-wall force: with the density solve's
+    # pressure kept in the velocity and the warm start (BK's step) DFSPH read 0.32 and
+    # 2.4 rho g H^2 here against WCSPH's 0.12 and 0.46, and a P1 error of 0.25; with the
+    # density solve a position correction 0.7 and 1.1 x WCSPH's. Both read the measured
+    # plateau (0.54) within 0.06.
+    d, w = impact_pair["dfsph"], impact_pair["wcsph"]
+    for r in (d, w):
+        assert not r["note"], r["note"]
+        assert abs(r["plateau"] - 0.54) < 0.06
+    assert d["P1_roughness"] < 1.5 * w["P1_roughness"]
+    assert d["force_peak"] < 2.0 * w["force_peak"]
+    assert d["P1_error"] < 0.2
+
+
 def test_scores_of_the_measured_series_against_themselves():
     """The scoring reads a series as the measurement does: the measurement scores zero error,
     its own plateau (0.54) and first impact (about 2.6), and a series shifted up by 0.1 scores
@@ -262,3 +286,25 @@ def test_run_up_separates_the_jet_from_detached_drops():
     assert top == pytest.approx(0.9)
     assert connected == pytest.approx(0.495)
     assert validation.run_up(drop, W, dx, R) == (pytest.approx(0.9), 0.0)
+
+
+def test_passing_samples_do_not_cut_the_steps():
+    # validation reads its 0.01 T grid at the end of the step that passes each time: the run
+    # takes the steps it takes unsampled (a DFSPH step is longer than the grid), each sample
+    # is at or after its time by less than one step, and landing samples still land exactly
+    from sph_ros.bench.measure import run
+    def build():
+        return Simulation.from_scene("dam_break", dx=0.1, solver="dfsph")
+    plain = build()
+    run(plain, "plain", duration=0.5)
+    grid = np.arange(1, 500) * 1e-3
+    sim = build()
+    rec = run(sim, "sampled", duration=0.5, passing_times=grid, sample_times=[0.25],
+              observe=lambda s: {"n": s.n})
+    assert sim.steps <= plain.steps + 1      # + the one cut to land on 0.25 s
+    passing = np.array([s["t"] for s in rec.samples if s.get("passing")])
+    landed = [s["t"] for s in rec.samples if not s.get("passing")]
+    assert len(passing) == len(grid) and landed == [pytest.approx(0.25, abs=1e-12)]
+    assert np.all(passing >= grid - 1e-12)
+    assert np.all(passing - grid < sim.config.dt_max)
+    assert len(np.unique(passing)) < len(grid) / 2      # several grid times in one step

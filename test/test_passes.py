@@ -282,3 +282,38 @@ def test_viscosity_sweep_from_the_hot_particles_equals_the_full_sweep():
     fluid.pairwise_viscosity(flagged, dt, alpha=excess, hot=hot)
     assert np.abs(every - sim.particles.vel).max() > 1e-3     # the excess does act
     np.testing.assert_array_equal(flagged, every)
+
+
+@pytest.mark.parametrize("kernel", ["poly6_spiky", "wendland_c2"])
+def test_continuity_density_rate_matches_naive(kernel):
+    # WCSPH's continuity density (density_model "continuity"): the continuity sum and the
+    # delta-SPH diffusion with the hydrostatic part taken out, images continued through the
+    # wall along rho0 g / c0^2
+    from sph_ros.core.continuity import continuity_rate
+    rng = np.random.default_rng(11)
+    sim = random_sim(kernel, rng, solver="wcsph", density_model="continuity")
+    cfg, P, fluid = sim.config, sim.particles, sim.fluid
+    P.rho[:] = cfg.rest_density * (1.0 + rng.uniform(-0.01, 0.01, P.n))
+    fluid.set_density(P.rho)
+    rho_all = fluid.density_with_images(P.rho)
+    drho, div = np.empty(P.n), np.empty(P.n)
+    diffusion = cfg.density_diffusion * cfg.h * cfg.c0
+    k = cfg.rest_density / cfg.c0 ** 2
+    continuity_rate[fluid.gradient_kernel, True](
+        fluid.all_pos, fluid.all_vel, rho_all, P.n, fluid.grid.nbr, fluid.grid.count, cfg.mass,
+        cfg.support, diffusion, k, 0.0, -cfg.gravity, 0.0, 0.0, 0.0, 0.0, drho, div)
+    images, img_vel, src = naive.mirror_images(P.pos, P.vel, *sim.container, cfg.support)
+    img_rho = P.rho[src] + k * cfg.gravity * (P.pos[src, 1] - images[:, 1])
+    expect = naive.continuity_rate(P.pos, P.vel, P.rho, images, img_vel, img_rho, cfg.mass,
+                                   fluid.gradient_kernel, cfg.support, diffusion, k,
+                                   (0.0, -cfg.gravity))
+    np.testing.assert_allclose(drho, expect, rtol=1e-9, atol=1e-9 * np.abs(expect).max())
+    # its div v is the density pass's (for the viscosity switch): sum_j m (v_j - v_i) . grad
+    # W_ij / rho_i, with the continuity density as rho_i
+    allp, allv = np.vstack([P.pos, images]), np.vstack([P.vel, img_vel])
+    d = P.pos[:, None, :] - allp[None, :, :]
+    r = np.linalg.norm(d, axis=2)
+    dw = naive.kernel_dw_array(fluid.gradient_kernel, r, cfg.support) / np.where(r > 0, r, 1.0)
+    dv = allv[None, :, :] - P.vel[:, None, :]
+    expect_div = cfg.mass * np.einsum("ijk,ijk->i", dv, d * dw[:, :, None]) / P.rho
+    np.testing.assert_allclose(div, expect_div, rtol=1e-9, atol=1e-9 * np.abs(expect_div).max())

@@ -195,3 +195,16 @@ def test_peers_median_row_takes_each_rounds_ratio_against_its_own_peer_run():
     assert (peer["code"], peer["wall_s_per_sim_s"], peer["round"]) == ("peer", 12.0, "median of 3")
     assert "ratio" not in peer
     assert (ours["wall_s_per_sim_s"], ours["ratio"]) == (9.0, 0.5)
+
+
+@pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
+def test_the_work_precision_sloshing_period_is_the_linear_one(solver):
+    # sph_bench precision's sloshing error: the first mode's period, fitted to the wall force
+    # after a push, against linear theory (3 %, as sph_bench container); a period from the
+    # wrong force series (or the fit's search bounds, 0.7-1.3 T) would miss it
+    from sph_ros.bench import precision
+    from sph_ros.bench.policy import DEFAULT
+    row = precision.sloshing(solver, "wendland_c2", 0.05, DEFAULT, max_wall_s=120.0)
+    assert not row["note"], row["note"]
+    assert abs(row["period_error"]) < 0.03
+    assert row["wall_per_sim_s"] > 0.0
