@@ -293,13 +293,11 @@ class DFSPH(Solver):
     # ---- one step ---------------------------------------------------------------------------
     def step(self, dt: float) -> None:
         fluid = self.fluid
-        P, cfg = fluid.particles, fluid.config
+        P = fluid.particles
         horizon = self.divergence_horizon(dt)
         coarse = self._coarse_level()
-
-        # 2. v* = v + AV impulses + dt (a_np + a_p(warm start) + AV up to its explicit limit);
-        # in a flow the density solve's stiffness starts from its last position correction,
-        # whose push rides in the same pair loop
+        # 2. the prediction v*; in a flow the density solve's stiffness starts from its last
+        # position correction, whose push rides in the prediction's pair loop
         position_only = not self._fresh
         self._fresh = False
         p_star = P.p.copy()
@@ -307,29 +305,11 @@ class DFSPH(Solver):
         if position_only and not self._slow() and self._dpos.shape[0] == P.n:
             start = np.maximum(self._dpos[P.ids], -P.p)
             P.p += start
-        acc = P.acc.copy()
-        alpha_explicit = self._artificial_viscosity(dt)
-        fluid.pressure_acceleration(fluid.with_ghosts(P.p, hydrostatic=True), acc,
-                                    artificial_viscosity=alpha_explicit is not None,
-                                    alpha=alpha_explicit)
-        _, vsum2 = kick(P.vel, acc, dt)
-        fluid.check_finite(vsum2, "velocities")
+        self._predict(dt)
         v_start = P.vel.copy()
-
-        # 3. constant-density solve; the images move with the wall velocity of the coming drift
-        dens_solve = ConstraintSolve(
-            fluid, self._tables(), kind="density", dt=dt, base=_EMPTY, pressure=P.p,
-            wall_velocity=fluid.walls.velocity_for(dt),
-            tolerance=cfg.density_tolerance * P.n * cfg.rest_density,
-            min_neighbours=self.min_neighbours,
-            max_error=MAX_COMPRESSION_RATIO * cfg.density_tolerance * cfg.rest_density,
-            coarse=coarse, arrays=self._arrays)
-        dens = dens_solve.run()
-        idle = np.zeros(P.n, dtype=bool)         # idle in the density solve, by particle id
-        idle[P.ids[dens_solve.active == 0]] = True
+        # 3. constant-density solve
+        dens, idle, impact = self._density_solve(dt, coarse)
         if position_only:
-            limit = IMPACT_COMPRESSION_RATIO * cfg.density_tolerance * cfg.rest_density
-            impact = dens_solve.initial_error > limit
             v_next, p_next = self._position_correction(v_start, p_star, start, impact, dt)
         # 4. drift, neighbours, density and factor at the new positions (the particles are
         # sorted into the new cells: per-particle arrays of the step so far are by id)
@@ -338,10 +318,55 @@ class DFSPH(Solver):
             P.vel[:], P.p[:] = v_next, p_next
         fluid.update_neighbours()
         self._density_and_factor()
+        # 5. divergence solve
+        div, aim = self._divergence_solve(dt, horizon, coarse, idle)
+        vmax2, vsum2 = norm2_max_sum(P.vel)
+        fluid.check_finite(vsum2, "velocities")
+        self._vmax2 = vmax2
+        # the shared passes (viscosity) read the images' velocities
+        image_velocities(P.vel, P.n, fluid.ghosts.src, fluid.ghosts.code, *fluid.walls.velocity,
+                         fluid.all_vel)
+        self._nonpressure()
+        self._record(dt, horizon, dens, div, res_aim=aim)
 
-        # 5. divergence solve, converged at the tolerance per step (BK's test) and, with
-        # divergence_horizon, aiming below it per flow horizon; its pressure is then folded
-        # into the step's pressure
+    def _predict(self, dt: float) -> None:
+        """v += AV impulses + dt (a_np + a_p(P.p) + AV up to its explicit limit)."""
+        fluid = self.fluid
+        P = fluid.particles
+        acc = P.acc.copy()
+        alpha_explicit = self._artificial_viscosity(dt)
+        fluid.pressure_acceleration(fluid.with_ghosts(P.p, hydrostatic=True), acc,
+                                    artificial_viscosity=alpha_explicit is not None,
+                                    alpha=alpha_explicit)
+        _, vsum2 = kick(P.vel, acc, dt)
+        fluid.check_finite(vsum2, "velocities")
+
+    def _density_solve(self, dt: float, coarse):
+        """The constant-density solve on P.vel, accumulating into P.p; the images move with the
+        wall velocity of the coming drift. Returns its result, which particles it left idle
+        (by particle id) and which v* compresses beyond IMPACT_COMPRESSION_RATIO x the
+        tolerance (an impact)."""
+        fluid = self.fluid
+        P, cfg = fluid.particles, fluid.config
+        solve = ConstraintSolve(
+            fluid, self._tables(), kind="density", dt=dt, base=_EMPTY, pressure=P.p,
+            wall_velocity=fluid.walls.velocity_for(dt),
+            tolerance=cfg.density_tolerance * P.n * cfg.rest_density,
+            min_neighbours=self.min_neighbours,
+            max_error=MAX_COMPRESSION_RATIO * cfg.density_tolerance * cfg.rest_density,
+            coarse=coarse, arrays=self._arrays)
+        result = solve.run()
+        idle = np.zeros(P.n, dtype=bool)
+        idle[P.ids[solve.active == 0]] = True
+        limit = IMPACT_COMPRESSION_RATIO * cfg.density_tolerance * cfg.rest_density
+        return result, idle, solve.initial_error > limit
+
+    def _divergence_solve(self, dt: float, horizon: float, coarse, idle):
+        """The divergence solve, converged at the tolerance per step (BK's test) and, with
+        divergence_horizon, aiming at DIVERGENCE_AIM of it per flow horizon; its pressure is
+        folded into the step's. Returns its result and aim."""
+        fluid = self.fluid
+        P, cfg = fluid.particles, fluid.config
         pv = np.zeros(P.n)
         per_step = cfg.divergence_tolerance * P.n * cfg.rest_density / dt
         aim = DIVERGENCE_AIM * per_step * dt / horizon
@@ -351,25 +376,17 @@ class DFSPH(Solver):
             min_neighbours=self.min_neighbours, accept=per_step, start_error=self._rate,
             coarse=coarse, coarse_always=self.coarse_always, arrays=self._arrays,
             release_step=self._nominal_dt)
-        div = solve.run()
+        result = solve.run()
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
         _drop_unheld(P.p, idle[P.ids], solve.active)
-        # the viscosity switch of the next step reads the compression left in the final
+        # the viscosity switch of the next step reads all the compression left in the final
         # velocities (the solve's residual D rho / Dt = -rho div v), not that of v* before
-        # this solve removed it. All of it: with the density solve a position correction the
-        # residual is the flow's, not the solve's noise, and read beyond 3 x the tolerance (as
-        # the solve's noise once had to be) the impact kept too little of the switch's
-        # dissipation: the run-up jet reached 2.26-2.32 H at H/80 (2.16-2.25 H reading all)
+        # this solve removed it: read only beyond 3 x the tolerance, the impact kept too little
+        # of the switch's dissipation, and the run-up jet at H/80 peaked at 2.26-2.32 H
+        # (reading all: 2.16-2.25 H)
         if fluid.switched_viscosity:
             fluid.set_divergence(np.minimum(-solve.e * (cfg.mass / self.m_rho) / P.rho, 0.0))
-        vmax2, vsum2 = norm2_max_sum(P.vel)
-        fluid.check_finite(vsum2, "velocities")
-        self._vmax2 = vmax2
-        # the shared passes (viscosity) read the images' velocities
-        image_velocities(P.vel, P.n, fluid.ghosts.src, fluid.ghosts.code, *fluid.walls.velocity,
-                         fluid.all_vel)
-        self._nonpressure()
-        self._record(dt, horizon, dens, div, res_aim=aim)
+        return result, aim
 
     def _position_correction(self, v_start: np.ndarray, p_star: np.ndarray, start, impact,
                              dt: float):
