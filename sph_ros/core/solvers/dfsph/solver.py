@@ -379,13 +379,18 @@ class DFSPH(Solver):
         result = solve.run()
         P.p += pv                          # >= 0: the divergence solve keeps p + pv >= 0
         _drop_unheld(P.p, idle[P.ids], solve.active)
-        # the viscosity switch of the next step reads all the compression left in the final
+        # the viscosity switch of the next step reads the compression left in the final
         # velocities (the solve's residual D rho / Dt = -rho div v), not that of v* before
-        # this solve removed it: read only beyond 3 x the tolerance, the impact kept too little
-        # of the switch's dissipation, and the run-up jet at H/80 peaked at 2.26-2.32 H
-        # (reading all: 2.16-2.25 H)
+        # this solve removed it: the compression beyond what the solve may leave (its
+        # acceptance, divergence_tolerance / dt), in units of the tolerance it aims at (x 1 /
+        # DIVERGENCE_AIM). Read beyond 3 x the acceptance and unscaled, the impact kept too
+        # little of the switch's dissipation (the run-up jet at H/80 peaked at 2.26-2.32 H;
+        # so: 2.07-2.15 H); read whole, nearly every particle had a raised alpha, and the
+        # exact pair impulses for them cost 1.3 ms of a 4 ms step at dx = 0.02 m
         if fluid.switched_viscosity:
-            fluid.set_divergence(np.minimum(-solve.e * (cfg.mass / self.m_rho) / P.rho, 0.0))
+            floor = cfg.divergence_tolerance / dt
+            residual = -solve.e * (cfg.mass / self.m_rho) / P.rho
+            fluid.set_divergence(np.minimum(residual + floor, 0.0) / DIVERGENCE_AIM)
         return result, aim
 
     def _position_correction(self, v_start: np.ndarray, p_star: np.ndarray, start, impact,
