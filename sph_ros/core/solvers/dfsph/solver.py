@@ -11,15 +11,34 @@ step or from initialise()):
 2. v += the part of Monaghan's artificial viscosity that the switch raises above what an
    explicit step carries, applied pair by pair exactly (Fluid.pairwise_viscosity, on the
    particles near the raised alphas), then predict v* = v + dt (a_np + a_p(p_prev) + the
-   explicit viscosity): the previous step's pressure is the warm start of the density solve
-   (BK17 sec. 4.3), applied with the shared pressure pass, whose pair loop carries the base
-   viscosity (_artificial_viscosity);
+   explicit viscosity): the previous step's pressure is the warm start (BK17 sec. 4.3),
+   applied with the shared pressure pass, whose pair loop carries the base viscosity
+   (_artificial_viscosity);
 3. constant-density solve on v* until the mean predicted density error (rho* - rho0) / rho0,
-   rho* = rho + dt D rho/Dt, is under density_tolerance (cg.py);
-4. drift x += dt v* (Fluid.drift), neighbours, density and DFSPH factor at the new positions;
-5. divergence solve until the mean |D rho/Dt| T / rho0 is under divergence_tolerance, T = dt
-   (BK) or, with divergence_horizon, the flow horizon (divergence_horizon()); v = v*; a_np of
-   the new state.
+   rho* = rho + dt D rho/Dt, is under density_tolerance (cg.py). It is a position correction
+   (_position_correction): the drift takes its velocities, and then the particles go on
+   with v* and the pressure p_prev, not with the solve's; in a flow it starts from its own
+   last correction (whose push rides in the prediction's pair loop, and is taken back);
+4. drift (Fluid.drift), neighbours, density and DFSPH factor at the new positions;
+5. divergence solve on v* until the mean |D rho/Dt| T / rho0 is under divergence_tolerance
+   (aiming at DIVERGENCE_AIM of it), T = dt (BK) or, with divergence_horizon, the flow
+   horizon (divergence_horizon()); its pressure is folded into p; a_np of the new state.
+
+Why the density solve moves positions only: its pressure corrects a density error in one
+step, a stiffness of order (error) rho h^2 / dt^2, and where the particles are disordered,
+as at a wall after an impact, that error changes sign from step to step. Kept in the velocity
+and in the next warm start (BK's step), the correction is applied again in the next step,
+which then corrects the other way: at the wall of the dam break the pressure swung between
+0.04 and 1.0 rho g H every few steps. As a position correction it never enters the velocity,
+and the pressure read and applied is the divergence solve's, the pressure that keeps the
+velocity divergence-free: the density-invariance correction of positions and the velocity
+projection are split as in the two-projection ISPH of Hu & Adams (J. Comput. Phys. 227,
+2007). Two kinds of its change are kept in the velocity and the pressure: the release of a
+free-surface particle's pressure (fewer than min_neighbours neighbours or a density below
+FREE_SURFACE_DENSITY rho0), without which a liquid could not come off a wall, and its change
+at a particle in an impact (v* compresses it by more than IMPACT_COMPRESSION_RATIO x the
+tolerance), where v* itself is wrong. The first step after initialise() or a change of
+forces is BK's whole step: its warm start is a guess, not a pressure that acted.
 
 Both solves are conjugate gradients preconditioned with BK's DFSPH factor (Jacobi), matrix-free
 and parallel, with the same two pair loops per iteration as BK's Jacobi sweep, which diverges
@@ -32,10 +51,11 @@ images with the hydrostatic continuation through the wall (walls.pressure_to_gho
 wall condition dp/dn = rho0 g.n; the solves' corrections on top of it are mirrored plainly.
 
 Pressure: Simulation.pressures is p_i = rho_i kappa_i [Pa], the stiffness of BK's pressure force
-summed over the warm start and both solves of the step: the divergence solve's part is folded
-in, so the next warm start is the whole pressure that acted (kept apart, the two parts drift
-against each other along the nearly force-free constant mode). clamp_negative_pressure is a
-WCSPH option; DFSPH always has p >= 0.
+that acted: the warm start and the divergence solve's part (and the density solve's kept
+releases and impacts); the divergence solve's part is folded in, so the next warm start is
+the whole pressure that acted (kept apart, the two parts drift against each other along the
+nearly force-free constant mode). clamp_negative_pressure is a WCSPH option; DFSPH always has
+p >= 0.
 
 Time step: dt = min(CFL_FACTOR x cfl_number x h / |v|max (in a slow liquid also
 PRESSURE_CFL_SHARE of that on the pressure speed sqrt(p_max / rho0)), Fluid.common_dt_limit
@@ -90,8 +110,10 @@ DIVERGENCE_AIM = 0.3       # the divergence solve aims at this fraction of its t
                            # converges at the tolerance): with the density solve a position
                            # correction, what the divergence solve leaves in the velocity comes
                            # back as next step's compression; aimed at the tolerance itself the
-                           # dam break at dx = 0.02 m took 3.2 density iterations a step over
-                           # its first second, at 0.3 of it 1.7 (docs/dfsph.md, "Pressure")
+                           # dam break at dx = 0.02 m took 3.2 density + 1.2 divergence
+                           # iterations a step over its first second (at 0.3: 1.7 + 2.3), and
+                           # the wall pressure's frame-to-frame roughness at H/80 read
+                           # 0.11-0.62 over three spacings (at 0.3: 0.11-0.21)
 IMPACT_COMPRESSION_RATIO = 30  # a particle the step's own velocities (v*) would compress by more
                            # than this x density_tolerance is in an impact: there the solve's
                            # change is kept in the velocity, as in BK's step. Position-only
