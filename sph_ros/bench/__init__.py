@@ -1,7 +1,9 @@
 """sph_ros.bench: the work-precision, throughput and stress benchmarks (`sph_bench`).
 
-    sph_bench precision  [--quick] [--out DIR]   error against run time (dam break, tank), and the
-                                                 impact on a wall vs Buchner (validation.py)
+    sph_bench precision  [--quick] [--out DIR]   error against run time: wall pressure vs
+                                                 Buchner, sloshing period, floor pressure at
+                                                 rest; the dam break front and the Buchner
+                                                 validation (validation.py) as tables
     sph_bench throughput [--quick] [--out DIR]   ms/step vs N, optional terms, JIT, node overhead
     sph_bench stress     [--quick] [--out DIR]   stability cases; exit status 1 if any fails
     sph_bench peers      [--quick] [--out DIR]   DFSPH dam break against SPlisHSPlasH

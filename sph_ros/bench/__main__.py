@@ -11,7 +11,7 @@ from sph_ros.options import ToolParser, parse_assignment, positive_int
 
 # Wall time of each --quick plan, measured on the 2-core development machine while other runs
 # shared it (load average about 8), so --help can say what to expect; an idle machine is faster.
-QUICK_TIMES = "precision 2.3 min, throughput 8.2 min, stress 3.4 min"
+QUICK_TIMES = "precision 3.8 min, throughput 8.2 min, stress 3.4 min"
 
 
 def _floats(text: str) -> tuple:
@@ -61,9 +61,10 @@ def parser() -> argparse.ArgumentParser:
                              "(such as docs/results), replacing them")
 
     p = sub.add_parser("precision", parents=[common],
-                       help="error vs wall time: dam break vs Martin & Moyce, self-convergence, "
-                            "dam break impact vs Buchner's wall pressures, "
-                            "hydrostatics, for every solver x kernel x dx x time-step policy")
+                       help="error vs wall time for every solver x kernel x resolution x "
+                            "time-step policy: wall pressure vs Buchner's dam break, the first "
+                            "sloshing period vs linear theory, the floor pressure at rest; the "
+                            "Martin & Moyce front and the Buchner validation as tables")
     p.add_argument("--dx", type=_floats, help="comma-separated particle spacings [m] "
                    "(default: 0.1,0.05 quick; 0.08,0.04,0.02 full)")
     p.add_argument("--reference-dx", type=float,

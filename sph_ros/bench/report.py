@@ -68,7 +68,7 @@ def pareto_figure(panels: list[dict], title: str):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.ticker import NullFormatter
+    from matplotlib.ticker import FormatStrFormatter, NullFormatter
 
     keys = sorted({k for p in panels for k in p["series"]})
     families = sorted({f for f, _ in keys})
@@ -101,6 +101,9 @@ def pareto_figure(panels: list[dict], title: str):
         ax.set_yscale("log")
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.yaxis.set_minor_formatter(NullFormatter())
+        lo, hi = ax.get_ylim()
+        if hi < 10.0 * lo:        # within a decade: no major tick may fall inside, label minors
+            ax.yaxis.set_minor_formatter(FormatStrFormatter("%.2g"))
         ax.set_xlabel("wall seconds per simulated second")
         ax.set_ylabel(panel["ylabel"])
         ax.set_title(panel["title"], fontsize=9)
