@@ -19,7 +19,7 @@ from sph_ros.bridge import qos
 from sph_ros.bridge.pointcloud import read_cloud
 from test_node_process import ros_env, run_tool, stop
 
-pytestmark = pytest.mark.timeout(120)
+pytestmark = [pytest.mark.timeout(120), pytest.mark.ros]
 
 NODE_ARGS = ["-p", "scene:=tank", "-p", "dx:=0.1", "-p", "frame_rate:=30.0",
              "-p", "motion_timeout:=0.4", "-p", "motion_stop_acceleration:=4.0"]
@@ -59,7 +59,7 @@ class MotionClient:
     def send(self, vx=0.0, vz=0.0, wy=0.0):
         msg = TwistStamped()
         msg.header.stamp = self.node.get_clock().now().to_msg()
-        msg.header.frame_id = "map"
+        msg.header.frame_id = "world"
         msg.twist.linear.x, msg.twist.linear.z, msg.twist.angular.y = vx, vz, wy
         self.twists.publish(msg)
 

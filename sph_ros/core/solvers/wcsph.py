@@ -19,7 +19,7 @@ import numpy as np
 
 from ..continuity import continuity_rate
 from ..density import equation_of_state
-from ..integrate import kick, norm2_max_sum
+from ..integrate import norm2_max_sum
 from .base import Solver
 
 
@@ -95,13 +95,13 @@ class WCSPH(Solver):
         fluid = self.fluid
         P = fluid.particles
         kdk = fluid.config.integrator == "kdk"
-        vmax2, vsum2 = kick(P.vel, P.acc, 0.5 * dt if kdk else dt)
+        vmax2, vsum2 = fluid.kick(P.vel, P.acc, 0.5 * dt if kdk else dt)
         fluid.drift(dt)
         fluid.update_neighbours()
         self._density(dt)
         self._accelerations()
         if kdk:
-            vmax2, vsum2 = kick(P.vel, P.acc, 0.5 * dt)
+            vmax2, vsum2 = fluid.kick(P.vel, P.acc, 0.5 * dt)
         fluid.check_finite(vsum2, "velocities")
         self._vmax2 = vmax2
 

@@ -90,7 +90,7 @@ import math
 
 import numpy as np
 
-from ...integrate import kick, norm2_max_sum
+from ...integrate import norm2_max_sum
 from ...kernels import kernel_dw_array, lattice_offsets, lattice_sum
 from ...viscosity_switch import mark_hot
 from ...walls import image_velocities
@@ -213,6 +213,9 @@ class DFSPH(Solver):
     # no Verlet skin: a step at the flow CFL moves particles further than a useful skin, so the
     # list would be rebuilt every step anyway and the skin's extra pairs only cost time
     verlet_skin = False
+    # an implicit solve answers a free body's acceleration at once (added mass): bodies take
+    # the step's impulses at its end, added-mass corrected (rigid_body.py)
+    added_mass_coupling = True
 
     def __init__(self, fluid):
         super().__init__(fluid)
@@ -320,7 +323,9 @@ class DFSPH(Solver):
         coarse = self._coarse_level()
         # 2. the prediction v*; in a flow the density solve's stiffness starts from its last
         # position correction, whose push rides in the prediction's pair loop
-        position_only = not self._fresh
+        # with bodies in the liquid the solves' impulses are also theirs (added-mass coupling,
+        # rigid_body.py): there the density solve's change is kept whole, as in BK's step
+        position_only = not self._fresh and not fluid.bodies
         self._fresh = False
         p_star = P.p.copy()
         start = None
@@ -345,6 +350,7 @@ class DFSPH(Solver):
         vmax2, vsum2 = norm2_max_sum(P.vel)
         fluid.check_finite(vsum2, "velocities")
         self._vmax2 = vmax2
+        fluid.settle_bodies(dt)
         # the shared passes (viscosity) read the images' velocities
         image_velocities(P.vel, P.n, fluid.ghosts.src, fluid.ghosts.code, *fluid.walls.velocity,
                          fluid.all_vel)
@@ -360,7 +366,7 @@ class DFSPH(Solver):
         fluid.pressure_acceleration(fluid.with_ghosts(P.p, hydrostatic=True), acc,
                                     artificial_viscosity=alpha_explicit is not None,
                                     alpha=alpha_explicit)
-        _, vsum2 = kick(P.vel, acc, dt)
+        _, vsum2 = fluid.kick(P.vel, acc, dt)
         fluid.check_finite(vsum2, "velocities")
 
     def _density_solve(self, dt: float, coarse):
