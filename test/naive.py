@@ -99,6 +99,7 @@ def continuity_rate(pos, vel, rho, images, img_vel, img_rho, mass, kid, R, diffu
         rD = allrho[m] - rho[i] - rho0_c2 * (-d[m]) @ np.asarray(b)
         psi = 2.0 * rD[:, None] * (-d[m]) / (r[m] ** 2)[:, None]
         out[i] = cont + diffusion * np.sum(V * np.einsum("ij,ij->i", psi, gradW))
+    return out
 
 
 # ---- rigid bodies: the liquid's pairs with boundary particles (body_coupling.py) -------------

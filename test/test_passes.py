@@ -289,13 +289,13 @@ def test_continuity_density_rate_matches_naive(kernel):
     # WCSPH's continuity density (density_model "continuity"): the continuity sum and the
     # delta-SPH diffusion with the hydrostatic part taken out, images continued through the
     # wall along rho0 g / c0^2
-    from sph_ros.core.continuity import continuity_rate
+    from sph_ros.core.continuity import continuity_rate, density_with_images
     rng = np.random.default_rng(11)
     sim = random_sim(kernel, rng, solver="wcsph", density_model="continuity")
     cfg, P, fluid = sim.config, sim.particles, sim.fluid
     P.rho[:] = cfg.rest_density * (1.0 + rng.uniform(-0.01, 0.01, P.n))
-    fluid.set_density(P.rho)
-    rho_all = fluid.density_with_images(P.rho)
+    fluid.all_rho[:P.n] = P.rho
+    rho_all = density_with_images(fluid, P.rho)
     drho, div = np.empty(P.n), np.empty(P.n)
     diffusion = cfg.density_diffusion * cfg.h * cfg.c0
     k = cfg.rest_density / cfg.c0 ** 2

@@ -53,7 +53,8 @@ def test_the_block_falls_freely_in_the_core():
     while sim.time < FREE_FALL:
         sim.advance(STEP)
         vz = sim.velocities[block, 1].astype(np.float32).astype(np.float64)
-        assert -vz.mean() / G == pytest.approx(sim.time, abs=1e-8)
+        # to the float32 of the cloud: a block that falls as one body rounds alike everywhere
+        assert -vz.mean() / G == pytest.approx(sim.time, rel=2.0 ** -23, abs=1e-8)
 
 
 class SimTimeClient:

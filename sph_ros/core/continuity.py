@@ -30,8 +30,12 @@ import math
 
 from numba import njit, prange
 
+import numpy as np
+
+from .body_force import pressure_to_images
 from .kernels import kernel_dw_r, specialise
 from .numba_config import JIT
+from .walls import pressure_to_ghosts
 
 
 def _continuity_rate(kid, with_div):
@@ -74,3 +78,21 @@ def _continuity_rate(kid, with_div):
 
 
 continuity_rate = specialise(_continuity_rate)
+
+
+def density_with_images(fluid, rho: np.ndarray) -> np.ndarray:
+    """The fluid's densities, then each image's: its source's continued through the wall along
+    the hydrostatic gradient rho0 b / c0^2 (the pressure's continuation, Fluid.with_ghosts,
+    through the linear equation of state); a body's boundary particles keep theirs."""
+    P, cfg = fluid.particles, fluid.config
+    out = fluid.all_rho.copy()
+    out[:P.n] = rho
+    k = cfg.rest_density / cfg.c0 ** 2
+    if not fluid.frame.inertial:
+        b = fluid.frame.body_force(cfg.gravity)[:6]
+        pressure_to_images(rho, P.pos, P.n, fluid.ghosts.src, fluid.ghosts.pos, k, *b, False,
+                           out)
+    else:
+        pressure_to_ghosts(rho, P.pos, P.n, fluid.ghosts.src, fluid.ghosts.pos, k, cfg.gravity,
+                           False, out)
+    return out

@@ -212,32 +212,6 @@ class Fluid:
         copy_to_ghosts(P.rho, P.n, self.ghosts.src, self.all_rho)
         self._check_density(P.rho)
 
-    def set_density(self, rho: np.ndarray) -> None:
-        """rho of every particle from a solver's own density model (WCSPH's continuity
-        density); images get their source's, and the divergence guard checks it."""
-        P = self.particles
-        P.rho[:] = rho
-        self.all_rho[:P.n] = P.rho
-        copy_to_ghosts(P.rho, P.n, self.ghosts.src, self.all_rho)
-        self._check_density(P.rho)
-
-    def density_with_images(self, rho: np.ndarray) -> np.ndarray:
-        """The fluid's densities, then each image's: its source's continued through the wall
-        along the hydrostatic gradient rho0 b / c0^2 (the pressure's continuation, with_ghosts,
-        through the linear equation of state); a body's boundary particles keep theirs."""
-        P, cfg = self.particles, self.config
-        out = self.all_rho.copy()              # the bodies' rows (after the images) as they are
-        out[:P.n] = rho
-        k = cfg.rest_density / cfg.c0 ** 2
-        if not self.frame.inertial:
-            b = self.frame.body_force(cfg.gravity)[:6]
-            pressure_to_images(rho, P.pos, P.n, self.ghosts.src, self.ghosts.pos, k, *b, False,
-                               out)
-        else:
-            pressure_to_ghosts(rho, P.pos, P.n, self.ghosts.src, self.ghosts.pos, k,
-                               cfg.gravity, False, out)
-        return out
-
     def _check_density(self, rho: np.ndarray) -> None:
         """The guard for finite blow-ups, which a NaN check alone misses; NaN is caught too."""
         cfg = self.config

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from ..continuity import continuity_rate
+from ..continuity import continuity_rate, density_with_images
 from ..density import equation_of_state
 from ..integrate import norm2_max_sum
 from .base import Solver
@@ -41,9 +41,11 @@ class WCSPH(Solver):
         fluid.update_neighbours()
         fluid.compute_density()
         if fluid.config.density_model == "continuity":
-            P = fluid.particles
-            np.maximum(P.rho, fluid.config.rest_density, out=P.rho)
-            fluid.set_density(P.rho)
+            P, rho0 = fluid.particles, fluid.config.rest_density
+
+            def raised(rho, div, with_div):      # div v stays the kernel sum's
+                np.maximum(P.rho, rho0, out=rho[:P.n])
+            fluid.compute_density(raised)
         self._accelerations()
         self._vmax2 = norm2_max_sum(self.fluid.particles.vel)[0]
 
@@ -56,19 +58,18 @@ class WCSPH(Solver):
             return
         n = P.n
         # images carry their source's density continued hydrostatically through the wall
-        rho_all = fluid.density_with_images(P.rho)
-        drho = np.empty(n)
-        with_div = fluid.switched_viscosity
-        div = np.empty(n if with_div else 0)
+        rho_all = density_with_images(fluid, P.rho)
         b = fluid.frame.body_force(cfg.gravity)[:6] if not fluid.frame.inertial else \
             (0.0, -cfg.gravity, 0.0, 0.0, 0.0, 0.0)
-        continuity_rate[fluid.gradient_kernel, with_div](
-            fluid.all_pos, fluid.all_vel, rho_all, n, fluid.grid.nbr, fluid.grid.count,
-            cfg.mass, cfg.support, cfg.density_diffusion * cfg.h * cfg.c0,
-            cfg.rest_density / cfg.c0 ** 2, *b, drho, div)
-        fluid.set_density(P.rho + dt * drho)
-        if with_div:
-            fluid.set_divergence(div)
+
+        def continuity(rho, div, with_div):
+            drho = np.empty(n)
+            continuity_rate[fluid.gradient_kernel, with_div](
+                fluid.all_pos, fluid.all_vel, rho_all, n, fluid.grid.nbr, fluid.grid.count,
+                cfg.mass, cfg.support, cfg.density_diffusion * cfg.h * cfg.c0,
+                cfg.rest_density / cfg.c0 ** 2, *b, drho, div)
+            rho[:n] = P.rho + dt * drho
+        fluid.compute_density(continuity)
 
     def _accelerations(self) -> None:
         fluid = self.fluid

@@ -16,7 +16,7 @@ step or from initialise()):
    (_artificial_viscosity);
 3. constant-density solve on v* until the mean predicted density error (rho* - rho0) / rho0,
    rho* = rho + dt D rho/Dt, is under density_tolerance (cg.py). It is a position correction
-   (_position_correction): the drift takes its velocities, and then the particles go on
+   (position.py): the drift takes its velocities, and then the particles go on
    with v* and the pressure p_prev, not with the solve's; in a flow it starts from its own
    last correction (whose push rides in the prediction's pair loop, and is taken back);
 4. drift (Fluid.drift), neighbours, density and DFSPH factor at the new positions;
@@ -34,11 +34,11 @@ and the pressure read and applied is the divergence solve's, the pressure that k
 velocity divergence-free: the density-invariance correction of positions and the velocity
 projection are split as in the two-projection ISPH of Hu & Adams (J. Comput. Phys. 227,
 2007). Two kinds of its change are kept in the velocity and the pressure: the release of a
-free-surface particle's pressure (fewer than min_neighbours neighbours or a density below
-FREE_SURFACE_DENSITY rho0), without which a liquid could not come off a wall, and its change
-at a particle in an impact (v* compresses it by more than IMPACT_COMPRESSION_RATIO x the
-tolerance), where v* itself is wrong. The first step after initialise() or a change of
-forces is BK's whole step: its warm start is a guess, not a pressure that acted.
+free-surface particle's pressure (position.py), without which a liquid could not come off a
+wall, and its change at a particle in an impact (v* compresses it by more than
+IMPACT_COMPRESSION_RATIO x the tolerance), where v* itself is wrong. The first step after
+initialise() or a change of forces, and every step while a body touches the liquid (the
+added-mass coupling takes the solves' impulses as they are), is BK's whole step.
 
 Both solves are conjugate gradients preconditioned with BK's DFSPH factor (Jacobi), matrix-free
 and parallel, with the same two pair loops per iteration as BK's Jacobi sweep, which diverges
@@ -97,7 +97,8 @@ from ...walls import image_velocities
 from ..base import Notice, Solver
 from ..coarse import CoarseLevel
 from .cg import ConstraintSolve, FactorTables, SolveArrays
-from .passes import density_and_factor, push, with_images
+from .passes import density_and_factor
+from .position import near_bodies, position_correction
 
 CFL_FACTOR = 1.6           # flow CFL = CFL_FACTOR * cfl_number * h / |v|max (0.4 at the default)
 DEFICIENT_FRACTION = 0.6   # the divergence solve leaves out particles with fewer neighbours than
@@ -121,8 +122,6 @@ IMPACT_COMPRESSION_RATIO = 30  # a particle the step's own velocities (v*) would
                            # step and reached 25 % compression (BK: 6 %); at 10 x the wall
                            # pressure's frame-to-frame roughness rose 2-3 fold, at 30 x it is
                            # unchanged
-FREE_SURFACE_DENSITY = 0.98  # below this fraction of rho0 (a cut kernel) a particle is at a
-                           # free surface: the density solve's release of its pressure is kept
 AIM_GROWTH = 1.1           # after a divergence solve that missed its aim the horizon is cut (to
                            # dt if BK's test rejected it), then may grow by this factor per step
 COARSE_BLOCK = 2           # aggregates of the solves' coarse level (solvers/coarse.py, A-DEF2
@@ -323,9 +322,7 @@ class DFSPH(Solver):
         coarse = self._coarse_level()
         # 2. the prediction v*; in a flow the density solve's stiffness starts from its last
         # position correction, whose push rides in the prediction's pair loop
-        # with bodies in the liquid the solves' impulses are also theirs (added-mass coupling,
-        # rigid_body.py): there the density solve's change is kept whole, as in BK's step
-        position_only = not self._fresh and not fluid.bodies
+        position_only = not self._fresh and not near_bodies(fluid).any()
         self._fresh = False
         p_star = P.p.copy()
         start = None
@@ -337,7 +334,11 @@ class DFSPH(Solver):
         # 3. constant-density solve
         dens, idle, impact = self._density_solve(dt, coarse)
         if position_only:
-            v_next, p_next = self._position_correction(v_start, p_star, start, impact, dt)
+            if self._dpos.shape[0] != P.n:
+                self._dpos = np.zeros(P.n)
+            self._dpos[P.ids] = P.p - p_star      # the next flow step's start
+            v_next, p_next = position_correction(fluid, self._grad, self.min_neighbours,
+                                                 v_start, p_star, start, impact, dt)
         # 4. drift, neighbours, density and factor at the new positions (the particles are
         # sorted into the new cells: per-particle arrays of the step so far are by id)
         fluid.drift(dt)
@@ -420,36 +421,6 @@ class DFSPH(Solver):
             residual = -solve.e * (cfg.mass / self.m_rho) / P.rho
             fluid.set_divergence(np.minimum(residual + floor, 0.0) / DIVERGENCE_AIM)
         return result, aim
-
-    def _position_correction(self, v_start: np.ndarray, p_star: np.ndarray, start, impact,
-                             dt: float):
-        """The velocity and pressure after a density solve that corrects positions only: the
-        drift takes the solve's velocities, and then the particles go on with v* and the
-        pressure p* that made it (the warm start), except where the solve released the
-        pressure of a particle at a free surface (fewer than min_neighbours neighbours or a
-        density under FREE_SURFACE_DENSITY rho0): there the release is kept, and the liquid
-        separates; and where a particle is in an impact (`impact`: v* compresses it by more
-        than IMPACT_COMPRESSION_RATIO x the tolerance): there the velocity itself is wrong, and
-        the solve's change is kept whole. `v_start` is v* with the push of the solve's
-        starting stiffness `start` (None: none), which is taken back. The solve's pressure
-        change is kept, by particle id, as the next flow step's start."""
-        fluid, cfg = self.fluid, self.fluid.config
-        P = fluid.particles
-        if self._dpos.shape[0] != P.n:
-            self._dpos = np.zeros(P.n)
-        self._dpos[P.ids] = P.p - p_star
-        surface = (fluid.grid.count < self.min_neighbours) | (
-            P.rho < FREE_SURFACE_DENSITY * cfg.rest_density)
-        released = surface & (P.p <= 0.0) & (p_star > 0.0)
-        keep = np.where(impact, P.p - p_star, np.where(released, -p_star, 0.0))
-        change = keep if start is None else keep - start   # against v_start
-        v_next = v_start.copy()
-        if change.any():
-            q_all = np.empty(fluid.all_pos.shape[0])
-            with_images(change / (P.rho * P.rho), P.n, fluid.ghosts.src, q_all)
-            push(q_all, P.n, fluid.grid.nbr, fluid.grid.count, self._grad, -dt * cfg.mass,
-                 v_next, True)
-        return v_next, p_star + keep
 
     def _coarse_level(self):
         """The solves' coarse level in the steps of a slow liquid (_slow) at least
