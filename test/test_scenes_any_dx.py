@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from containment import inside
 from sph_ros.core import SimConfig, Simulation, SimulationDiverged
@@ -62,6 +62,8 @@ def test_lattice_ends_half_a_spacing_from_every_wall_it_touches(name, dx):
 @pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
 @settings(max_examples=6, deadline=None)
 @given(dx=st.floats(min_value=0.015, max_value=0.1, allow_nan=False))
+@example(dx=0.0815)   # the floating box 2.45 spacings tall: its core off its centre read 1.0104
+@example(dx=0.03)     # the paddle 2.67 spacings thick, off the lattice: 1.020
 def test_start_density_is_the_hydrostatic_one_at_any_dx(name, solver, dx):
     # WCSPH starts pre-compressed to rho0 (1 + g depth / c0^2) (0.5 % at the floor of a scene
     # whose c0 is 10 sqrt(2 g H)); DFSPH at rho0. A column 0.005 m from a wall read 1.34 rho0.

@@ -213,12 +213,14 @@ def _polygon_layers(v: np.ndarray, dx: float, depth: float, inradius: float) -> 
         layers.append(_along(mid, max(int(round(_perimeter(mid) / dx)), 1)))
         k += 1
     if k * dx < depth and k * dx < inradius:
-        # the core thinner than a layer: its area at the dx^2 a particle stands for, on the
-        # curve half way to the centre
+        # the core thinner than a layer: its area at the dx^2 a particle stands for, on its
+        # centre line (a strip narrower than dx is sampled by one row down its middle; rows
+        # half way to each side sat closer to the liquid than its lattice would, and liquid
+        # next to a box 2.5 spacings thick started 1 % compressed)
         core = _offset_polygon(v, k * dx)
         area = abs(_polygon_moments(core)[0]) if core is not None else 0.0
         count = int(round(area / (dx * dx)))
-        mid = _offset_polygon(v, 0.5 * (k * dx + inradius))
+        mid = _offset_polygon(v, min((k + 0.5) * dx, inradius * (1.0 - 1e-6)))
         if count > 0 and mid is not None:
             layers.append(_along(mid, count))
     return np.vstack(layers) if layers else np.zeros((0, 2))

@@ -12,6 +12,7 @@ Simulation runs.
 from __future__ import annotations
 
 import inspect
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -176,9 +177,12 @@ def paddle(cfg: SimConfig, depth: float = 0.5, width: float = 3.0, height: float
     """A driven vertical paddle, from 0.2 x depth above the floor to above the surface,
     sweeping `stroke` back and forth through a tank at rest at `speed`, starting at the left
     end of its stroke. Its thickness is raised to the thinnest a body may be at this dx
-    (body_checks.min_thickness) where that is more."""
+    (body_checks.min_thickness) where that is more, and then to whole spacings, so that the
+    paddle is sampled as the liquid's own lattice (2.67 spacings thick, the liquid beside it
+    started 2 % compressed)."""
     cfg = at_reference_height(cfg, depth)
     paddle_thickness = max(paddle_thickness, min_thickness(cfg))
+    paddle_thickness = cfg.dx * math.ceil(paddle_thickness / cfg.dx - 1e-6)
     bottom = 0.2 * depth
     x0 = 0.5 * (width - stroke)
     spec = BodySpec(name="paddle", shape="box", kind="driven",
