@@ -4,7 +4,7 @@
     python tools/mutation_check.py                 # every mutant (slow: ~1 min each)
     python tools/mutation_check.py --list          # the mutants and their tests
     python tools/mutation_check.py -k verlet -k tait
-    python tools/mutation_check.py --markdown docs/mutation.md
+    python tools/mutation_check.py --markdown docs/results/mutation.md
 
 Each mutant is a text replacement in one source file of sph_ros, found by its text (not by
 path, so a file that moves still gets its mutant; a pattern that no longer matches exactly
