@@ -17,8 +17,6 @@ from pathlib import Path
 
 import pytest
 
-from conftest import allocate_domain_id
-
 REPO = Path(__file__).resolve().parents[1]
 DOCS = REPO / "docs"
 RESULTS = DOCS / "results"
@@ -41,10 +39,7 @@ SKIP = {
     ("docs/tutorial.md", "python3 -m venv .venv"): "installs packages",
     ("docs/tutorial.md", "rerun sph_demo.rrd"): "opens a viewer",
     ("docs/howto_run_node.md", "colcon build"): "needs a system ROS 2 install with colcon",
-    ("docs/howto_run_node.md", "ros2 launch sph_ros"): "needs a system ROS 2 install with launch",
-    ("docs/howto_drive.md", "ros2 topic pub"): "needs the ros2 CLI of a system ROS 2 install",
     ("docs/howto_record.md", "rerun run.rrd"): "opens a viewer",
-    ("docs/howto_record.md", "sph_node --ros-args -p rerun:=spawn"): "opens a viewer",
     ("docs/howto_benchmark.md", "sph_bench precision --quick"): "too long (minutes per plan)",
     ("docs/howto_benchmark.md", "python3 -m venv ~/peers-venv"): "installs packages",
     ("docs/howto_benchmark.md", "sph_bench precision --quick --out docs/results"):
@@ -121,7 +116,8 @@ def test_every_relative_link_resolves():
 
 
 def test_the_code_points_at_docs_that_exist():
-    # comments, docstrings and messages cite pages as docs/PAGE.md, optionally with "Heading"
+    # comments, docstrings and messages cite a page by its path under docs/, optionally with
+    # "Heading" after it
     cited = re.compile(r"(docs/[\w/]+\.md)(?:, \"([^\"]+)\")?")
     broken = []
     for path in [*REPO.glob("sph_ros/**/*.py"), *REPO.glob("tools/*.py"), *REPO.glob("test/*.py")]:
@@ -150,8 +146,9 @@ def test_every_runnable_page_has_commands_that_run_here():
             f"{page}: every command block is skipped"
 
 
-def run_blocks(page: str, tmp_path: Path) -> None:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(allocate_domain_id()),
+def run_blocks(page: str, tmp_path: Path, domain_id: int) -> str:
+    """Run the page's bash blocks (those not in SKIP) in one bash; the trace of what ran."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
                PATH=os.pathsep.join([str(Path(sys.executable).parent), os.environ["PATH"]]))
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
@@ -183,7 +180,7 @@ def run_blocks(page: str, tmp_path: Path) -> None:
 @pytest.mark.ros
 @pytest.mark.timeout(600)
 @pytest.mark.parametrize("page", RUNNABLE)
-def test_the_documented_commands_run(page, tmp_path):
+def test_the_documented_commands_run(page, tmp_path, ros_domain_id):
     if not any(skip_reason(page, b) is None for b in bash_blocks(page)):
         pytest.skip("no block runs here (each one's reason is in SKIP)")
-    print(run_blocks(page, tmp_path))
+    print(run_blocks(page, tmp_path, ros_domain_id))

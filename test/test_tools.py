@@ -180,9 +180,9 @@ def test_the_precision_plot_has_a_legend_entry_per_series_and_no_overlapping_lab
 def test_the_node_documentation_lists_the_parameters_as_declared():
     from sph_ros.bridge import body_parameters
     from sph_ros.bridge.parameters import markdown_table
-    for page in ("docs/node.md", "docs/parameters.md"):
-        assert markdown_table() in (REPO / page).read_text(), page
-    assert body_parameters.markdown_table() in (REPO / "docs/parameters.md").read_text()
+    page = (REPO / "docs/parameters.md").read_text()
+    assert markdown_table() in page
+    assert body_parameters.markdown_table() in page
 
 
 def test_peers_median_row_takes_each_rounds_ratio_against_its_own_run():

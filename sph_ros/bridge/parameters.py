@@ -31,8 +31,8 @@ from sph_ros.core.config import check_field, describe_range, field_spec
 from sph_ros.core.validation import allows, describe_allowed
 from sph_ros.core.simulation import REBUILD_FIELDS
 
-# The node's defaults hold 60 Hz in real time with headroom on a 2-core machine (measured in
-# docs/node.md); the core's own defaults aim at accuracy instead.
+# The node's defaults hold 60 Hz in real time with headroom on a 2-core machine (sph_run
+# --warm-up reports the worst one-second window); the core's own defaults aim at accuracy.
 NODE_DEFAULTS = {"dx": 0.045, "solver": "dfsph"}
 NODE_DX = NODE_DEFAULTS["dx"]
 # The parameter file, shipped inside the package so every kind of install has it.
@@ -260,7 +260,8 @@ def markdown_table(specs=None) -> str:
             "|---|---|---|---|---|"]
     for s in SPECS.values() if specs is None else specs:
         default = list(s.default) if s.array_of is not None else s.default
-        cells = (f"`{s.name}`", f"`{default!r}`", s.describe_range(), s.when, s.doc)
+        allowed = s.describe_range().removeprefix("a number in ")   # a range says it
+        cells = (f"`{s.name}`", f"`{default!r}`", allowed, s.when, s.doc)
         rows.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     return "\n".join(rows)
 

@@ -39,7 +39,7 @@ class Outputs:
         self.pose_pub = overridable(PoseStamped, "container_pose", 10)
         self.wrench_pub = overridable(WrenchStamped, "wall_wrench", 10)
         # relative: /clock in the root namespace; under a namespace each instance keeps its
-        # own time (docs/node.md, "Simulated time")
+        # own time (docs/ros_interface.md, "Simulated time")
         self.clock_pub = node.create_publisher(Clock, "clock", qos.CLOCK) \
             if publish_clock else None
         self.tf_pub = node.create_publisher(TFMessage, "/tf", qos.TF) \
