@@ -184,3 +184,15 @@ def test_the_documented_commands_run(page, tmp_path, ros_domain_id):
     if not any(skip_reason(page, b) is None for b in bash_blocks(page)):
         pytest.skip("no block runs here (each one's reason is in SKIP)")
     print(run_blocks(page, tmp_path, ros_domain_id))
+
+
+def test_the_python_api_reference_runs():
+    # the reference page's example, as a reader would paste it: a renamed call fails here
+    page = "docs/python_api.md"
+    blocks = re.findall(r"^```python\n(.*?)^```", (REPO / page).read_text(), flags=re.S | re.M)
+    assert blocks, f"{page} has no Python example"
+    for block in blocks:
+        out = subprocess.run([sys.executable, "-c", block], cwd=REPO, capture_output=True,
+                             text=True, timeout=300)
+        assert out.returncode == 0, f"{page}:\n{block}\n{out.stderr[-3000:]}"
+
