@@ -61,3 +61,8 @@ JIT = dict(cache=True, fastmath=FASTMATH)
 # gathers, which on the development VM's Xeon ran 1.55x slower (docs/dfsph_speed.md). The
 # kernel-evaluating passes keep JIT: their arithmetic vectorises and pays.
 JIT_GATHER = dict(cache=True, fastmath=FASTMATH - {"reassoc"})
+
+# Compiled control flow that must round as Python does (solvers/dfsph/one_level.py, a solve's
+# loop moved out of Python with the same iterations): no fastmath, so no reassociated sums and
+# no division by a reciprocal in its scalar arithmetic.
+JIT_EXACT = dict(cache=True)

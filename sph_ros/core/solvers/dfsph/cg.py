@@ -8,6 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ...walls import image_velocities
+from .one_level import solve_one_level
 from .passes import (apply_matrix, cg_setup, cg_update, clamp_held, continuity_error, direction,
                      push, release_held, release_negative, with_images)
 
@@ -87,6 +88,10 @@ class ConstraintSolve:
     that fraction, the release of a particle's pressure changes its error too little to keep
     it, and the pressure of a resting liquid's interior is dropped wholesale (a fifth of the
     particles in a step of 0.15 dt, and the wall pressure with them)."""
+
+    # the one-level solve runs as one compiled call (one_level.py); False: the same solve step
+    # by step in Python, the reference the compiled one is tested against
+    compiled = True
 
     def __init__(self, fluid, tables: FactorTables, *, kind: str, dt: float, base, pressure,
                  wall_velocity, tolerance: float, min_neighbours: int, accept=None,
@@ -299,6 +304,23 @@ class ConstraintSolve:
                 break
             self._keep()
 
+    def _compiled_one_level(self) -> None:
+        """_setup, _keep, _one_level and the end of run() in one numba call (one_level.py)."""
+        w, fluid = self.work, self.fluid
+        rigid = fluid.body_rows
+        pairs = (self.n, self.nbr, self.cnt, self.grad, self.src, self.code,
+                 float(self.wall_velocity[0]), float(self.wall_velocity[1]), fluid.all_vel,
+                 self.q_all.shape[0] if rigid is None else rigid.start)
+        fields = (self.vel, self.rho, self.rho_c, self.beta, self.base, self.pressure)
+        work = (self.e, self.z, self.Ap, self.q, self.dv, w.p, w.p_old, self.active, self.q_all,
+                self.v_all, w.best_vel, w.best_pressure)
+        const = (self.cdt, self.cm, self.rho0, self.density, self.kick_scale, self.release_scale,
+                 self.tolerance, self.accept, self.max_error, self.max_iterations,
+                 self.active_min, RELEASE_FRACTION, STALL)
+        self.iterations, self.res, self.comp, self.emax = solve_one_level(
+            pairs, fields, work, const, self.emax)
+        self.neg = 0
+
     def run(self) -> SolveResult:
         held = self.fluid.bodies_solve_start(self.pressure)
         if self.start_error is None:
@@ -307,21 +329,24 @@ class ConstraintSolve:
             np.copyto(self.e, self.start_error)
             self.emax = float(self.e.max()) if self.n else 0.0
         self.initial_error = self.e.copy()   # each particle's error before the iterations
-        self._setup()
-        self._keep()
-        if self.coarse is None:
-            self._one_level()
+        if self.coarse is None and self.compiled:
+            self._compiled_one_level()
         else:
-            self._deflated()
-        if self.neg:
-            self._project()
             self._setup()
-        best = self.best
-        if best is not None and self.res > best.residual:
-            self.res, self.comp = best.residual, best.compression
-            self.vel[:] = best.vel
-            self.pressure[:] = best.pressure
-            self._fresh_error()
+            self._keep()
+            if self.coarse is None:
+                self._one_level()
+            else:
+                self._deflated()
+            if self.neg:
+                self._project()
+                self._setup()
+            best = self.best
+            if best is not None and self.res > best.residual:
+                self.res, self.comp = best.residual, best.compression
+                self.vel[:] = best.vel
+                self.pressure[:] = best.pressure
+                self._fresh_error()
         # the stiffness this solve pushed, also through the bodies' particles: their impulse
         self.fluid.bodies_solve_impulse(self.pressure, held, self.dt)
         if self.density:
