@@ -8,7 +8,9 @@
 (and the floating box again in a container carried sideways and turned, the paddle under a
 command of its own halfway) and saves every particle array, every body's state and wrench, and the diagnostics' numbers
 (the step's wall time left out) after each sub-step; `compare` checks each with
-np.array_equal and lists what differs.
+np.array_equal and lists what differs. Dump each revision twice and compare the second dumps:
+the first run after numba recompiles a changed module can differ in the last bits from the
+runs that load its cache.
 """
 from __future__ import annotations
 
@@ -39,13 +41,13 @@ def _record(sim, out: dict, key: str) -> None:
     out[f"{key}/diagnostic_names"] = [np.array(numbers)]
 
 
-def dump(path: str) -> None:
+def dump(path: str, solvers=SOLVERS) -> None:
     import sph_ros
     from sph_ros.core import Simulation
     print(f"sph_ros from {sph_ros.__file__}")
     out: dict = {}
     for scene in SCENES + ("floating_box/moving",):
-        for solver in SOLVERS:
+        for solver in solvers:
             key = f"{scene}/{solver}"
             sim = Simulation.from_scene(scene.split("/")[0], dx=DX, solver=solver)
             if scene.endswith("/moving"):
@@ -78,13 +80,18 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
-    sub.add_parser("dump", help="run the scenes, save their states").add_argument("out")
+    d = sub.add_parser("dump", help="run the scenes, save their states")
+    d.add_argument("out")
+    # a shared pass (the pressure pass) can round differently in a process that ran the other
+    # solver first and after a recompile: where only one solver's code changed, compare it alone
+    d.add_argument("--solver", choices=SOLVERS, action="append",
+                   help="only this solver (repeatable; default: both, in one process)")
     c = sub.add_parser("compare", help="compare two dumps with np.array_equal")
     c.add_argument("a")
     c.add_argument("b")
     opts = p.parse_args(argv)
     if opts.command == "dump":
-        dump(opts.out)
+        dump(opts.out, tuple(opts.solver or SOLVERS))
         return 0
     return compare(opts.a, opts.b)
 
