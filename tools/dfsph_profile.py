@@ -1,12 +1,13 @@
 """Where a DFSPH step's time goes: the dam break at dx, every numba pass timed per call.
 
-    python tools/dfsph_profile.py --dx 0.02 --duration 0.62
+    python tools/dfsph_profile.py --dx 0.02 --duration 0.62 [--out docs/results]
 
 Each compiled pass that the core calls from Python (module-level numba functions and the
 kernel-specialised ones) is wrapped in a wall-clock timer; what is left is the Python of the
 step (control flow, array bookkeeping) plus the timers' own cost, about 0.5 us a call. cProfile
 cannot split a step this way: a numba call is charged to its Python caller. A warm-up run
-compiles (or loads) everything first.
+compiles (or loads) everything first. With --out the table goes to DIR/dfsph_profile.md (and
+.json) under a line naming the machine, the revision and the load.
 """
 from __future__ import annotations
 
@@ -14,9 +15,11 @@ import argparse
 import collections
 import importlib
 import time
+from pathlib import Path
 
 import numba
 
+from sph_ros.bench import machine, report
 from sph_ros.bench.progress import Progress
 from sph_ros.core import kernels
 from sph_ros.core.simulation import Simulation
@@ -68,31 +71,51 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=0.62,
                     help="simulated seconds from the release of the column (0.62)")
     ap.add_argument("--top", type=int, default=16, help="rows of the table (16)")
+    ap.add_argument("--out", type=Path, help="also write dfsph_profile.md/.json into this folder")
     a = ap.parse_args(argv)
+    info = machine.describe()
     Simulation.from_scene("dam_break", dx=a.dx, solver="dfsph").advance(0.01)   # JIT warm-up
     totals, calls = collections.defaultdict(float), collections.Counter()
     instrument(totals, calls)
     sim = Simulation.from_scene("dam_break", dx=a.dx, solver="dfsph")
-    steps = 0
+    steps = its = 0
     prog = Progress(f"dam break dx = {a.dx:g} m")
     t0 = time.perf_counter()
     while sim.time < a.duration - 1e-9:
-        steps += sim.advance(min(0.02, a.duration - sim.time))
+        k = sim.advance(min(0.02, a.duration - sim.time))
+        d = sim.diagnostics()
+        its += (d["density_iterations_mean"] + d["divergence_iterations_mean"]) * k
+        steps += k
         prog.update(sim.time / a.duration)
     wall = time.perf_counter() - t0
-    print(f"dam break dx = {a.dx:g} m: {sim.n} particles, {steps} steps in {sim.time:.2f} s "
-          f"simulated, {wall / sim.time:.2f} s wall per simulated s, "
-          f"{1e3 * wall / steps:.2f} ms per step (timers included)\n")
-    print("| pass | calls | us per call | ms per step | share |\n|---|---|---|---|---|")
+    info["load_average_end"] = machine.load_average()
     ranked = sorted(totals.items(), key=lambda kv: -kv[1])
-    for name, t in ranked[:a.top]:
-        print(f"| `{name}` | {calls[name]} | {1e6 * t / calls[name]:.1f} | "
-              f"{1e3 * t / steps:.3f} | {100 * t / wall:.0f} % |")
+    rows = [{"pass": f"`{name}`", "calls": calls[name], "us_per_call": 1e6 * t / calls[name],
+             "ms_per_step": 1e3 * t / steps, "share": 100 * t / wall}
+            for name, t in ranked[:a.top]]
     rest = sum(t for _, t in ranked[a.top:])
     python = wall - sum(totals.values())
-    print(f"| other passes | | | {1e3 * rest / steps:.3f} | {100 * rest / wall:.0f} % |")
-    print(f"| Python of the step, timers | | | {1e3 * python / steps:.3f} | "
-          f"{100 * python / wall:.0f} % |")
+    rows.append({"pass": "other passes", "ms_per_step": 1e3 * rest / steps,
+                 "share": 100 * rest / wall})
+    rows.append({"pass": "Python of the step, timers", "ms_per_step": 1e3 * python / steps,
+                 "share": 100 * python / wall})
+    head = (f"dam break dx = {a.dx:g} m: {sim.n} particles, {steps} steps in {sim.time:.2f} s "
+            f"simulated, {wall / sim.time:.2f} s wall per simulated s, "
+            f"{1e3 * wall / steps:.2f} ms per step (timers included)")
+    table = report.table(rows, [("pass", "pass", ""), ("calls", "calls", "d"),
+                                ("us per call", "us_per_call", ".1f"),
+                                ("ms per step", "ms_per_step", ".3f"), ("share [%]", "share", ".0f")])
+    print(head + "\n\n" + table)
+    if a.out is not None:
+        md = (f"## Where a DFSPH step goes (`python tools/dfsph_profile.py --dx {a.dx:g} "
+              f"--duration {a.duration:g}`)\n\nMachine: {machine.summary(info)}\n\n{head}, "
+              f"{its / steps:.2f} solver iterations a step. Every numba call "
+              "from Python timed per call (the compiled solve is one call).\n\n" + table)
+        for path in report.write(a.out, "dfsph_profile", md,
+                                 {"machine": info, "steps": steps, "sim_s": sim.time,
+                                  "wall_s": wall, "particles": sim.n,
+                                  "iterations_per_step": its / steps, "rows": rows}):
+            print(f"wrote {path}")
     return 0
 
 
