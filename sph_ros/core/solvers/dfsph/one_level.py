@@ -111,6 +111,14 @@ def _project(emax, pairs, fields, work, const):
 
 
 @njit(**JIT_EXACT)
+def _restore_best(pairs, fields, work, const):
+    """The best accepted iterate back in vel and pressure, with its error; returns max e."""
+    fields[0][:] = work[10]
+    fields[5][:] = work[11]
+    return fresh_error(pairs, fields, work, const)
+
+
+@njit(**JIT_EXACT)
 def solve_one_level(pairs, fields, work, const, emax):
     """ConstraintSolve.run from its starting error e (and its max, emax): set-up, CG iterations
     with restarts, the final projection, and the best accepted iterate where it beats the
@@ -120,8 +128,7 @@ def solve_one_level(pairs, fields, work, const, emax):
     e, z, Ap, q, dv, p, p_old, active, q_all, v_all, best_vel, best_pressure = work
     (cdt, cm, rho0, density, kick_scale, release_scale, tolerance, accept, max_error,
      max_iterations, active_min, release_fraction, stall) = const
-    iterations = 0
-    neg = 0
+    iterations = neg = 0
     has_best = False
     best_res = best_comp = 0.0
     rz, res, comp, held, emax = _setup(iterations, 0.0, emax, pairs, fields, work, const)
@@ -170,8 +177,5 @@ def solve_one_level(pairs, fields, work, const, emax):
         rz, res, comp, held, emax = _setup(iterations, setup_res, emax, pairs, fields, work,
                                            const)
     if has_best and res > best_res:
-        res, comp = best_res, best_comp
-        vel[:] = best_vel
-        pressure[:] = best_pressure
-        emax = fresh_error(pairs, fields, work, const)
+        return iterations, best_res, best_comp, _restore_best(pairs, fields, work, const)
     return iterations, res, comp, emax
