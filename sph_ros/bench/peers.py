@@ -99,7 +99,9 @@ def run_peer(python: str, dx: float, t_end: float, setting=SETTINGS[0]) -> dict:
 def run_sph_ros(dx: float, t_end: float, coarse_block: int | None = None) -> dict:
     from ..core.simulation import Simulation
     from ..core.solvers.dfsph import DFSPHConvergenceWarning
-    Simulation.from_scene("dam_break", dx=dx, solver="dfsph").advance(0.01)   # JIT warm-up
+    # JIT warm-up: the whole run at a coarse spacing, so that no path the timed run takes later
+    # (an impact, a release) compiles inside it when the cache is cold
+    Simulation.from_scene("dam_break", dx=max(dx, 0.05), solver="dfsph").advance(t_end)
     sim = Simulation.from_scene("dam_break", dx=dx, solver="dfsph")
     if coarse_block is not None:
         sim.solver.coarse_block = coarse_block     # the solves' coarse level in every step
