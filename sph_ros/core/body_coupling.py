@@ -38,6 +38,7 @@ from numba import njit
 from .body_shapes import surface_distance
 from .kernels import kernel_dw_r, kernel_w, specialise
 from .numba_config import JIT
+from .pressure_force import pair_force
 
 
 @njit(**JIT)
@@ -129,28 +130,17 @@ def _body_reaction(kid, with_av, with_nu):
         for r in range(rows.shape[0]):
             i = rows[r]
             xi, yi = pos[i, 0], pos[i, 1]
-            vxi, vyi, ri = vel[i, 0], vel[i, 1], rho[i]
+            ri = rho[i]
             ai = alpha[0] if last == 0 else alpha[i]
             pri = p[i] / (ri * ri)
             for kk in range(count[i]):
                 j = nbr[i, kk]
                 if j < start:
                     continue
-                dx = xi - pos[j, 0]
-                dy = yi - pos[j, 1]
-                r2 = dx * dx + dy * dy
-                c = -mass * (pri + p[j] / (rho[j] * rho[j]))
-                if with_av or with_nu:
-                    vr = (vxi - vel[j, 0]) * dx + (vyi - vel[j, 1]) * dy
-                    inv = 1.0 / ((r2 + eps) * (ri + rho[j]))
-                    if with_av:
-                        c += (ai + alpha[min(j, last)]) * k_av * min(vr, 0.0) * inv
-                    if with_nu:
-                        c += k_nu * vr * inv
-                c *= mass * kernel_dw_r(kid, math.sqrt(r2), R)
                 b = owner[j - start]
-                fx = c * dx            # on liquid particle i; the body gets -f
-                fy = c * dy
+                # on liquid particle i; the body gets -f
+                fx, fy = pair_force(pos, vel, rho, p, alpha, i, j, pri, ai, last, mass, R, eps,
+                                    k_av, k_nu, kid, with_av, with_nu)
                 out[b, 0] -= fx
                 out[b, 1] -= fy
                 out[b, 2] -= (xi - poses[b, 0]) * fy - (yi - poses[b, 1]) * fx

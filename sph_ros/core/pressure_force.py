@@ -78,3 +78,25 @@ def _pressure_acceleration(kid, with_av, with_nu):
 
 
 pressure_acceleration = specialise(_pressure_acceleration)
+
+
+@njit(inline="always", **JIT)
+def pair_force(pos, vel, rho, p, alpha, i, j, pri, ai, last, mass, R, eps, k_av, k_nu, kid,
+               with_av, with_nu):
+    """(f_x, f_y): the pass's pair force on particle i from its neighbour j (pri = p_i /
+    rho_i^2, ai its alpha), for the passes that book it on a wall or a body (wall_wrench.py,
+    body_coupling.py). The pass above writes it out: with the artificial viscosity in a helper
+    its loop did not vectorise."""
+    dx = pos[i, 0] - pos[j, 0]
+    dy = pos[i, 1] - pos[j, 1]
+    r2 = dx * dx + dy * dy
+    c = -mass * (pri + p[j] / (rho[j] * rho[j]))
+    if with_av or with_nu:
+        vr = (vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy
+        inv = 1.0 / ((r2 + eps) * (rho[i] + rho[j]))
+        if with_av:
+            c += (ai + alpha[min(j, last)]) * k_av * min(vr, 0.0) * inv
+        if with_nu:
+            c += k_nu * vr * inv
+    c *= mass * kernel_dw_r(kid, math.sqrt(r2), R)
+    return c * dx, c * dy

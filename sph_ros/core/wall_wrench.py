@@ -22,13 +22,12 @@ exactly the images' sources, so the pass visits them alone.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
-from .kernels import kernel_dw_r, specialise
+from .kernels import specialise
 from .numba_config import JIT
+from .pressure_force import pair_force
 from .walls import BOTTOM, LEFT, RIGHT, TOP
 
 # out[...] of the pass: the force on each wall (x, y), rows in WALLS order, then the torque
@@ -52,27 +51,16 @@ def _wall_wrench(kid, with_av, with_nu):
         for r in range(rows.shape[0]):
             i = rows[r]
             xi, yi = pos[i, 0], pos[i, 1]
-            vxi, vyi, ri = vel[i, 0], vel[i, 1], rho[i]
+            ri = rho[i]
             ai = alpha[0] if last == 0 else alpha[i]
             pri = p[i] / (ri * ri)
             for k in range(count[i]):
                 j = nbr[i, k]
                 if j < n or j >= images_end:     # fluid, or a body's boundary particle
                     continue
-                dx = xi - pos[j, 0]
-                dy = yi - pos[j, 1]
-                r2 = dx * dx + dy * dy
-                c = -mass * (pri + p[j] / (rho[j] * rho[j]))
-                if with_av or with_nu:
-                    vr = (vxi - vel[j, 0]) * dx + (vyi - vel[j, 1]) * dy
-                    inv = 1.0 / ((r2 + eps) * (ri + rho[j]))
-                    if with_av:
-                        c += (ai + alpha[min(j, last)]) * k_av * min(vr, 0.0) * inv
-                    if with_nu:
-                        c += k_nu * vr * inv
-                c *= mass * kernel_dw_r(kid, math.sqrt(r2), R)
-                fx = c * dx          # force of the image on fluid particle i; the wall gets -f
-                fy = c * dy
+                # force of the image on fluid particle i; the wall gets -f
+                fx, fy = pair_force(pos, vel, rho, p, alpha, i, j, pri, ai, last, mass, R, eps,
+                                    k_av, k_nu, kid, with_av, with_nu)
                 cd = code[j - n]
                 xw = 0 if cd & LEFT else (1 if cd & RIGHT else -1)
                 yw = 2 if cd & BOTTOM else (3 if cd & TOP else -1)
