@@ -6,17 +6,14 @@ import math
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.signals import SignalHandlerOptions
 
 from sph_ros.bridge.clock import stamp_seconds
+from ros_client import RosClient
 from test_node_process import ros_env, stop, verify
 
 pytestmark = [pytest.mark.timeout(150), pytest.mark.ros]
@@ -41,12 +38,9 @@ PARAMS = """\
 """
 
 
-class BodyClient:
+class BodyClient(RosClient):
     def __init__(self, domain_id):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id,
-                   signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node("bodies_test", context=self.context)
+        super().__init__(domain_id, "bodies_test")
         self.cmd = {name: self.node.create_publisher(TwistStamped, f"body/{name}/cmd", 10)
                     for name in ("paddle", "post")}
         self.poses, self.wrenches, self.status = [], [], []
@@ -54,24 +48,6 @@ class BodyClient:
         self.node.create_subscription(WrenchStamped, "body/paddle/wrench", self.wrenches.append,
                                       10)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self.status.append, 10)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def spin_for(self, seconds, every=None, rate=20.0):
-        end = due = time.monotonic()
-        end += seconds
-        while time.monotonic() < end:
-            if every and time.monotonic() >= due:
-                every()
-                due += 1.0 / rate
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def spin_until(self, done, timeout):
-        end = time.monotonic() + timeout
-        while not done() and time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
-        return done()
-
     def send(self, vx=0.0, body="paddle", frame="container"):
         msg = TwistStamped()
         msg.header.stamp = self.node.get_clock().now().to_msg()
@@ -83,17 +59,13 @@ class BodyClient:
         values = {kv.key: kv.value for kv in self.status[-1].status[0].values}
         return values[key]
 
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.context)
+
 
 
 def _speed(poses):
     """The mean x velocity over the poses, by their (simulated) stamps."""
     t = [stamp_seconds(p.header.stamp) for p in poses]
     return (poses[-1].pose.position.x - poses[0].pose.position.x) / (t[-1] - t[0])
-
 
 def test_a_driven_body_over_ros(tmp_path, ros_domain_id):
     rrd, log = tmp_path / "bodies.rrd", tmp_path / "node.log"

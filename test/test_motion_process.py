@@ -9,14 +9,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import PointCloud2
 
 from sph_ros.bridge import qos
 from sph_ros.bridge.pointcloud import read_cloud
+from ros_client import RosClient
 from test_node_process import ros_env, run_tool, stop
 
 pytestmark = [pytest.mark.timeout(120), pytest.mark.ros]
@@ -25,37 +23,15 @@ NODE_ARGS = ["-p", "scene:=tank", "-p", "dx:=0.1", "-p", "frame_rate:=30.0",
              "-p", "motion_timeout:=0.4", "-p", "motion_stop_acceleration:=4.0"]
 
 
-class MotionClient:
+class MotionClient(RosClient):
     def __init__(self, domain_id):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id,
-                   signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node("motion_test", context=self.context)
+        super().__init__(domain_id, "motion_test")
         self.twists = self.node.create_publisher(TwistStamped, "container_motion", 10)
         self.poses, self.wrenches, self.clouds = [], [], []
         self.node.create_subscription(PoseStamped, "container_pose", self.poses.append, 10)
         self.node.create_subscription(WrenchStamped, "wall_wrench", self.wrenches.append, 10)
         self.node.create_subscription(PointCloud2, "particles", self.clouds.append,
                                       qos.CLOUD_READER)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def spin_for(self, seconds, every=None, rate=20.0):
-        """Spin for `seconds`, calling `every` at `rate` Hz (a robot's command stream)."""
-        end = time.monotonic() + seconds
-        due = time.monotonic()
-        while time.monotonic() < end:
-            if every and time.monotonic() >= due:
-                every()
-                due += 1.0 / rate
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def spin_until(self, done, timeout):
-        end = time.monotonic() + timeout
-        while not done() and time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
-        return done()
-
     def send(self, vx=0.0, vz=0.0, wy=0.0):
         msg = TwistStamped()
         msg.header.stamp = self.node.get_clock().now().to_msg()
@@ -63,10 +39,6 @@ class MotionClient:
         msg.twist.linear.x, msg.twist.linear.z, msg.twist.angular.y = vx, vz, wy
         self.twists.publish(msg)
 
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.context)
 
 
 def test_twist_in_pose_and_wrench_out(tmp_path, ros_domain_id):

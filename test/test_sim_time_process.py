@@ -14,12 +14,9 @@ import time
 
 import numpy as np
 import pytest
-import rclpy
 from geometry_msgs.msg import PoseStamped, WrenchStamped
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import PointCloud2
 from std_srvs.srv import SetBool, Trigger
@@ -28,6 +25,7 @@ from sph_ros.bridge.clock import stamp_seconds
 from sph_ros.bridge.parameters import SPECS
 from sph_ros.bridge.pointcloud import read_cloud
 from sph_ros.core import Simulation
+from ros_client import RosClient
 from test_node_process import ros_env, stop
 
 pytestmark = [pytest.mark.timeout(180), pytest.mark.ros]
@@ -57,16 +55,13 @@ def test_the_block_falls_freely_in_the_core():
         assert -vz.mean() / G == pytest.approx(sim.time, rel=2.0 ** -23, abs=1e-8)
 
 
-class SimTimeClient:
+class SimTimeClient(RosClient):
     """A node on simulated time (use_sim_time) that records what the simulator sends."""
+    SPIN_PERIOD = 0.01
 
     def __init__(self, domain_id):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id,
-                   signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node("sim_time_test", context=self.context,
-                                      parameter_overrides=[Parameter("use_sim_time",
-                                                                     value=True)])
+        super().__init__(domain_id, "sim_time_test",
+                         parameter_overrides=[Parameter("use_sim_time", value=True)])
         self.block = block_mask()
         self.clouds = []    # (wall time received, stamp, time the state shows)
         self.stamps = {"container_pose": [], "wall_wrench": [], "clock": []}
@@ -84,21 +79,10 @@ class SimTimeClient:
         self.pause = self.node.create_client(SetBool, "/sph_sim/pause")
         self.step = self.node.create_client(Trigger, "/sph_sim/step")
         self.reset = self.node.create_client(Trigger, "/sph_sim/reset")
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
 
     def _on_cloud(self, msg):
         vz = read_cloud(msg)["vz"][self.block].astype(np.float64)
         self.clouds.append((time.monotonic(), stamp_seconds(msg.header.stamp), -vz.mean() / G))
-
-    def spin_until(self, done, timeout):
-        end = time.monotonic() + timeout
-        while not done() and time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.01)
-        return done()
-
-    def spin_for(self, seconds):
-        self.spin_until(lambda: False, seconds)
 
     def call(self, client, request):
         assert client.wait_for_service(timeout_sec=30)
@@ -111,10 +95,6 @@ class SimTimeClient:
     def ros_now(self) -> float:
         return self.node.get_clock().now().nanoseconds * 1e-9
 
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.context)
 
 
 def test_use_sim_time_clock_and_stamps_through_pause_step_and_reset(tmp_path, ros_domain_id):
