@@ -230,19 +230,23 @@ def test_pairwise_viscosity_decays_one_pair_exactly_and_never_reverses_it():
 def test_pairwise_viscosity_blocks_of_one_class_touch_disjoint_particles():
     # The sweep takes blocks of cells in parallel (viscosity_switch.pairwise_viscosity); that
     # is race-free only if every pair it takes from a particle of cell (cx, cy) touches cells
-    # cx..cx+1 of row cy and cx-1..cx+1 of row cy+1 alone (for a wall image: its source's
-    # cell). Checked on a dam break thrown against the far wall, where images of the floor,
-    # the walls and the corners all take part.
-    from sph_ros.core.viscosity_switch import BLOCK
+    # cx..cx+reach of row cy and cx-reach..cx+reach of rows cy+1..cy+reach alone (for a wall
+    # image: its source's cell), reach = the cells a support spans. Checked on a dam break
+    # thrown against the far wall, where images of the floor, the walls and the corners all
+    # take part.
+    from sph_ros.core.neighbours import FLUID_REACH as reach
     sim = Simulation.from_scene("dam_break", dx=0.04, solver="dfsph")
     sim.advance(0.9)
     fluid, n = sim.fluid, sim.n
     cells, nx = fluid.grid.cell_start, fluid.grid.geometry[3]
-    assert cells[-1] == n and nx > 4 * BLOCK
+    assert cells[-1] == n and nx > 8 * reach
     cell_of = np.repeat(np.arange(cells.size - 1), np.diff(cells))
     cx, cy = cell_of % nx, cell_of // nx
     src, nbr, count = fluid.ghosts.src, fluid.grid.nbr, fluid.grid.count
+    allowed = {(dx, 0) for dx in range(reach + 1)} | {
+        (dx, dy) for dx in range(-reach, reach + 1) for dy in range(1, reach + 1)}
     taken = images = 0
+    steps = set()
     for i in range(n):
         for j in nbr[i, :count[i]]:
             s = j if j < n else src[j - n]
@@ -251,8 +255,11 @@ def test_pairwise_viscosity_blocks_of_one_class_touch_disjoint_particles():
             taken += 1
             images += j >= n
             step = (cx[s] - cx[i], cy[s] - cy[i])
-            assert step in {(0, 0), (1, 0), (-1, 1), (0, 1), (1, 1)}, (i, j, s, step)
+            steps.add(step)
+            assert step in allowed, (i, j, s, step)
     assert taken > 5 * n and images > 0.1 * n
+    # the grid's cells are as fine as the reach says: pairs do reach `reach` cells away
+    assert max(dy for _, dy in steps) == reach
 
 
 def test_viscosity_sweep_from_the_hot_particles_equals_the_full_sweep():

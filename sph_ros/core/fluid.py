@@ -19,7 +19,7 @@ from .frame import ContainerFrame
 from .guards import DivergenceGuard
 from .integrate import drift_and_clamp, kick, point_interaction, set_gravity
 from .kernels import KERNEL_PAIRS, NEAR_KERNEL, lattice_sum
-from .neighbours import NeighbourList
+from .neighbours import FLUID_REACH, NeighbourList
 from .particles import Particles
 from .pressure_force import pressure_acceleration
 from .viscosity_switch import CHUNK as SWEEP_CHUNK, compression_switch, pairwise_viscosity
@@ -264,7 +264,7 @@ class Fluid:
             pairwise_viscosity[self.gradient_kernel](
                 self.all_pos, self.all_rho, vel, P.n, self.grid.nbr, self.grid.count,
                 self.ghosts.src, self.ghosts.code, *self.walls.velocity, cfg.mass, cfg.support,
-                cfg.h, alpha, cfg.c0, dt, cells, nx, hot)
+                cfg.h, alpha, cfg.c0, dt, cells, nx, FLUID_REACH, hot)
         if self.bodies:     # the pairs with a body's particles, which the sweep leaves out
             self.body_passes.viscous_impulses(vel, dt, alpha, hot)
 

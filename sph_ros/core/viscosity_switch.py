@@ -39,7 +39,6 @@ from .walls import BOTTOM, LEFT, RIGHT, TOP, _mirror
 # 5 gives DFSPH no lower run-up (2.04-2.37 H at H/80 against 2.20-2.32) and slows WCSPH's
 # coarse surge (first impact at T = 2.84 at H/20, against 2.74)
 SWITCH_SCALE = 0.005
-BLOCK = 2        # cells of one grid row taken together by the pair-impulse sweep (>= 2)
 # blocks a thread takes at a time in the sweep (numba.parallel_chunksize): most blocks of a
 # splashed liquid's bounding box are empty and the full ones sit together, so one equal share
 # of the blocks per thread would leave a thread idle
@@ -158,31 +157,35 @@ def _pairwise_viscosity(kid):
     """Monaghan's artificial viscosity as exact pair impulses (_block_impulses), on all threads.
 
     Each pair stays exact and the sweep still conserves momentum. The particles are in cell
-    order on a grid of cells no smaller than the support, numbered row by row (neighbours.py),
-    and a pair is taken from its lower index, so the pairs of cell (cx, cy) touch only cells
-    cx..cx+1 of row cy and cx-1..cx+1 of row cy+1 (a mirror pair's source lies within the
-    support of i as its image does). Blocks of BLOCK = 2 cells of a row fall into four classes
-    by the parity of their row and of their number in it, and two blocks of one class touch
+    order on the neighbour list's grid, numbered row by row, whose cells a support spans
+    `reach` of (neighbours.py), and a pair is taken from its lower index, so the pairs of cell
+    (cx, cy) touch only cells cx..cx+reach of row cy and cx-reach..cx+reach of rows
+    cy+1..cy+reach (a mirror pair's source lies within the support of i as its image does).
+    Blocks of 2 reach cells of a row fall into 2 (reach + 1) classes by their row modulo
+    reach + 1 and the parity of their number in it, and two blocks of one class touch
     disjoint particles: the sweep takes the classes one after another, the blocks of a class
     in parallel (CHUNK at a time: the caller sets numba.parallel_chunksize) and the pairs of a
     block in index order. The order, and so the result, does not depend on the number of
     threads."""
     @njit(parallel=True, **JIT)
     def pairwise_viscosity(pos, rho, vel, n, nbr, count, src, code, vW, vH, mass, R, h, alpha,
-                           c0, dt, cell_start, nx, hot):
-        """cell_start[c]:cell_start[c + 1] is cell c of the fluid (cell order, nx cells a row)."""
+                           c0, dt, cell_start, nx, reach, hot):
+        """cell_start[c]:cell_start[c + 1] is cell c of the fluid (cell order, nx cells a row,
+        `reach` cells to a support)."""
         eps = 0.01 * h * h
         k = -2.0 * c0 * h * mass * dt
         rows = (cell_start.shape[0] - 1) // nx
-        blocks = (nx + BLOCK - 1) // BLOCK
-        for cls in range(4):
+        width = 2 * reach                  # cells of a block
+        blocks = (nx + width - 1) // width
+        stride = reach + 1                 # rows between two blocks of one class
+        for cls in range(2 * stride):
             row0, block0 = cls // 2, cls % 2
-            nr, nb = (rows - row0 + 1) // 2, (blocks - block0 + 1) // 2
+            nr, nb = (rows - row0 + stride - 1) // stride, (blocks - block0 + 1) // 2
             for t in prange(nr * nb):
-                r = 2 * (t // nb) + row0
+                r = stride * (t // nb) + row0
                 b = 2 * (t % nb) + block0
-                first = cell_start[r * nx + b * BLOCK]
-                stop = cell_start[r * nx + min((b + 1) * BLOCK, nx)]
+                first = cell_start[r * nx + b * width]
+                stop = cell_start[r * nx + min((b + 1) * width, nx)]
                 _block_impulses(kid, first, stop, pos, rho, vel, n, nbr, count, src, code, vW,
                                 vH, alpha, eps, k, R, hot)
     return pairwise_viscosity
