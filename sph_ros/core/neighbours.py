@@ -5,7 +5,7 @@ particle arrays into that cell order, so neighbours sit close in memory. The flu
 half the support wide (FLUID_REACH = 2 cells reach the support) and numbered row-major, so the
 5x5 stencil of a particle is five contiguous index ranges (one per grid row), which the list
 builder scans directly: a square 2.5 supports wide, where support-wide cells scan one 3
-supports wide (at 5 000 particles the build took 24 % less time). The wall images' and the
+supports wide (at 5 000 particles the build takes 21 % less time). The wall images' and the
 bodies' grids are sparse: their cells are a support wide (reach 1).
 
 The result is a fixed-width neighbour list `nbr[i, :count[i]]` (self excluded) over the fluid
