@@ -8,6 +8,7 @@ is replaced, in order, by the node's parameter table and then one body's
 (sph_ros.bridge.parameters.markdown_table, sph_ros.bridge.body_parameters.markdown_table).
 test/test_tools.py fails while the page and the code disagree.
 """
+import argparse
 from pathlib import Path
 
 from sph_ros.bridge import body_parameters
@@ -16,7 +17,8 @@ from sph_ros.bridge.parameters import markdown_table
 PAGE = Path(__file__).resolve().parents[1] / "docs" / "parameters.md"
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    argparse.ArgumentParser(description=__doc__.split("\n")[0]).parse_args(argv)
     tables = iter([markdown_table(), body_parameters.markdown_table()])
     lines, out = PAGE.read_text().split("\n"), []
     i = 0
