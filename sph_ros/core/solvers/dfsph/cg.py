@@ -16,6 +16,15 @@ RELEASE_FRACTION = 0.1     # pressure to release is released exactly when its ef
                            # density exceeds this fraction of the tolerance, else clamped
 STALL = 0.99               # a restart whose residual is over this fraction of the last one's
                            # gained nothing
+NEG_RESTART = 0.02         # a divergence solve over its acceptance level restarts CG on the
+                           # current active set (projected onto p >= 0) once more than this
+                           # fraction of the set holds a negative pressure: CG is descending
+                           # toward a solution that p >= 0 forbids. At the drop scene's impact
+                           # (dx 0.025 m) one ran 28 iterations with up to 430 of 3 000 active
+                           # particles negative, and the next step's stopped unconverged at
+                           # max_iterations; with the restart none failed at dx 0.025-0.04 m.
+                           # Also in the density solve, or once accepted, the validation's P1
+                           # error at H/80 rose from 0.163-0.182 to 0.178-0.236
 COARSE_STEP_FRACTION = 1e-8 # a (re)start of CG takes the coarse step unless its energy gain
                            # is under this fraction of r.z: a restart after convergence on the
                            # active set leaves round-off there, and the step costs an iteration;
@@ -177,6 +186,7 @@ class ConstraintSolve:
             release_held(self.q, self.base, self.pressure)
             rz, res, held, comp = once()
         self.held = held
+        self.n_active = int(np.count_nonzero(self.active[:self.n]))
         self.setup_res = res + held
         if self.coarse_built:
             self.coarse_pending = True
@@ -241,12 +251,14 @@ class ConstraintSolve:
             self.pressure, self.active, self.beta, self.cnt, self.active_min, self.cdt, self.z)
         self.res = res_a + res_i + self.held
         self.iterations += 1
-        if (res_a <= self.tolerance and (self.neg or not self._capped())) or res_i > res_a:
-            # converged on the active set, or idle particles got compressed: project onto
-            # p >= 0 and go on with the active set of the current state. Where one particle
-            # is still compressed beyond max_error (_capped) CG goes on for it, but not with
-            # negative pressures piling up elsewhere meanwhile: projected only at the end,
-            # thousands of them undo the solve
+        if ((res_a <= self.tolerance and (self.neg or not self._capped())) or res_i > res_a
+                or (self.neg > NEG_RESTART * self.n_active and self.res > self.accept
+                    and not self.density)):
+            # converged on the active set, idle particles got compressed, or (NEG_RESTART)
+            # too many active ones went negative: project onto p >= 0 and go on with the
+            # active set of the current state. Where one particle is still compressed beyond
+            # max_error (_capped) CG goes on for it, but not with negative pressures piling up
+            # elsewhere meanwhile: projected only at the end, thousands of them undo the solve
             if self.neg:
                 self._project()
             self._setup()
@@ -316,7 +328,7 @@ class ConstraintSolve:
                 self.v_all, w.best_vel, w.best_pressure)
         const = (self.cdt, self.cm, self.rho0, self.density, self.kick_scale, self.release_scale,
                  self.tolerance, self.accept, self.max_error, self.max_iterations,
-                 self.active_min, RELEASE_FRACTION, STALL)
+                 self.active_min, RELEASE_FRACTION, STALL, NEG_RESTART)
         self.iterations, self.res, self.comp, self.emax = solve_one_level(
             pairs, fields, work, const, self.emax)
         self.neg = 0

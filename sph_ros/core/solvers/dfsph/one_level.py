@@ -34,13 +34,24 @@ def _largest(e, n):
     return m
 
 
+@njit(**JIT_EXACT)
+def _count(active, n):
+    """The particles in the active set (ConstraintSolve.n_active)."""
+    k = 0
+    for i in range(n):
+        if active[i]:
+            k += 1
+    return k
+
+
 # The arguments travel in four tuples (numba unpacks them at no cost), one per kind:
 #   pairs  = (n, nbr, count, grad, src, code, vW, vH, all_vel, rigid_start): the pair loops'
 #            lists, the walls' velocity and the bodies' rows (from rigid_start on; n_all without)
 #   fields = (vel, rho, rho_c, beta, base, pressure): what the solve reads and changes
 #   work   = (e, z, Ap, q, dv, p, p_old, active, q_all, v_all, best_vel, best_pressure)
 #   const  = (cdt, cm, rho0, density, kick_scale, release_scale, tolerance, accept, max_error,
-#             max_iterations, active_min, release_fraction, stall): ConstraintSolve's numbers
+#             max_iterations, active_min, release_fraction, stall, neg_restart):
+#            ConstraintSolve's numbers
 
 
 @njit(**JIT_EXACT)
@@ -127,11 +138,12 @@ def solve_one_level(pairs, fields, work, const, emax):
     vel, rho, rho_c, beta, base, pressure = fields
     e, z, Ap, q, dv, p, p_old, active, q_all, v_all, best_vel, best_pressure = work
     (cdt, cm, rho0, density, kick_scale, release_scale, tolerance, accept, max_error,
-     max_iterations, active_min, release_fraction, stall) = const
+     max_iterations, active_min, release_fraction, stall, neg_restart) = const
     iterations = neg = 0
     has_best = False
     best_res = best_comp = 0.0
     rz, res, comp, held, emax = _setup(iterations, 0.0, emax, pairs, fields, work, const)
+    n_active = _count(active, n)
     setup_res = res
     none2 = np.zeros((0, 2))     # no velocity change to carry (direction)
     b = 0.0
@@ -152,12 +164,14 @@ def solve_one_level(pairs, fields, work, const, emax):
             res = res_a + res_i + held
             iterations += 1
             capped = max_error > 0.0 and emax > max_error
-            if (res_a <= tolerance and (neg != 0 or not capped)) or res_i > res_a:
+            if ((res_a <= tolerance and (neg != 0 or not capped)) or res_i > res_a
+                    or (neg > neg_restart * n_active and res > accept and not density)):
                 if neg != 0:
                     emax = _project(emax, pairs, fields, work, const)
                     neg = 0
                 rz, res, comp, held, emax = _setup(iterations, setup_res, emax, pairs, fields,
                                                    work, const)
+                n_active = _count(active, n)
                 setup_res = res
                 b = 0.0
             else:
