@@ -97,7 +97,7 @@ def _cg_setup(pairs, fields, work, const):
 @njit(**JIT_EXACT)
 def _setup(iterations, setup_res, emax, pairs, fields, work, const):
     """ConstraintSolve._setup without the coarse level: returns (r.z, residual, compression,
-    held residual, emax); the residual is the next restart's setup_res."""
+    held residual, emax, active count); the residual is the next restart's setup_res."""
     tolerance, release_fraction, stall = const[6], const[11], const[12]
     rz, r, h, comp = _cg_setup(pairs, fields, work, const)
     if h > release_fraction * tolerance:
@@ -107,7 +107,7 @@ def _setup(iterations, setup_res, emax, pairs, fields, work, const):
           and r + h >= stall * setup_res):
         release_held(work[3], fields[4], fields[5])
         rz, r, h, comp = _cg_setup(pairs, fields, work, const)
-    return rz, r + h, comp, h, emax
+    return rz, r + h, comp, h, emax, _count(work[7], pairs[0])
 
 
 @njit(**JIT_EXACT)
@@ -140,10 +140,8 @@ def solve_one_level(pairs, fields, work, const, emax):
     (cdt, cm, rho0, density, kick_scale, release_scale, tolerance, accept, max_error,
      max_iterations, active_min, release_fraction, stall, neg_restart) = const
     iterations = neg = 0
-    has_best = False
-    best_res = best_comp = 0.0
-    rz, res, comp, held, emax = _setup(iterations, 0.0, emax, pairs, fields, work, const)
-    n_active = _count(active, n)
+    has_best, best_res, best_comp = False, 0.0, 0.0
+    rz, res, comp, held, emax, n_active = _setup(0, 0.0, emax, pairs, fields, work, const)
     setup_res = res
     none2 = np.zeros((0, 2))     # no velocity change to carry (direction)
     b = 0.0
@@ -169,9 +167,8 @@ def solve_one_level(pairs, fields, work, const, emax):
                 if neg != 0:
                     emax = _project(emax, pairs, fields, work, const)
                     neg = 0
-                rz, res, comp, held, emax = _setup(iterations, setup_res, emax, pairs, fields,
-                                                   work, const)
-                n_active = _count(active, n)
+                rz, res, comp, held, emax, n_active = _setup(iterations, setup_res, emax, pairs,
+                                                             fields, work, const)
                 setup_res = res
                 b = 0.0
             else:
@@ -188,8 +185,8 @@ def solve_one_level(pairs, fields, work, const, emax):
             break
     if neg != 0:
         emax = _project(emax, pairs, fields, work, const)
-        rz, res, comp, held, emax = _setup(iterations, setup_res, emax, pairs, fields, work,
-                                           const)
+        rz, res, comp, held, emax, _ = _setup(iterations, setup_res, emax, pairs, fields,
+                                              work, const)
     if has_best and res > best_res:
         return iterations, best_res, best_comp, _restore_best(pairs, fields, work, const)
     return iterations, res, comp, emax
