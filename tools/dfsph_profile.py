@@ -1,12 +1,13 @@
-"""Where a DFSPH step's time goes: the dam break at dx, every numba pass timed per call.
+"""Where a DFSPH (or WCSPH) step's time goes: the dam break at dx, every numba pass timed.
 
     python tools/dfsph_profile.py --dx 0.02 --duration 0.62 [--out docs/results]
+    python tools/dfsph_profile.py --solver wcsph --dx 0.01118 --duration 0.05   # 16 000 particles
 
 Each compiled pass that the core calls from Python (module-level numba functions and the
 kernel-specialised ones) is wrapped in a wall-clock timer; what is left is the Python of the
 step (control flow, array bookkeeping) plus the timers' own cost, about 0.5 us a call. cProfile
 cannot split a step this way: a numba call is charged to its Python caller. A warm-up run
-compiles (or loads) everything first. With --out the table goes to DIR/dfsph_profile.md (and
+compiles (or loads) everything first. With --out the table goes to DIR/SOLVER_profile.md (and
 .json) under a line naming the machine, the revision and the load.
 """
 from __future__ import annotations
@@ -28,7 +29,7 @@ from sph_ros.core.simulation import Simulation
 # resolves it at compile time, so wrapping these names changes no compiled code
 CALLERS = ["sph_ros.core.solvers.dfsph.solver", "sph_ros.core.solvers.dfsph.cg",
            "sph_ros.core.solvers.coarse", "sph_ros.core.fluid", "sph_ros.core.neighbours",
-           "sph_ros.core.simulation", "sph_ros.core.particles"]
+           "sph_ros.core.simulation", "sph_ros.core.particles", "sph_ros.core.solvers.wcsph"]
 
 
 def instrument(totals: dict, calls: collections.Counter) -> None:
@@ -71,20 +72,21 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=0.62,
                     help="simulated seconds from the release of the column (0.62)")
     ap.add_argument("--top", type=int, default=16, help="rows of the table (16)")
-    ap.add_argument("--out", type=Path, help="also write dfsph_profile.md/.json into this folder")
+    ap.add_argument("--solver", choices=("dfsph", "wcsph"), default="dfsph", help="(dfsph)")
+    ap.add_argument("--out", type=Path, help="also write SOLVER_profile.md/.json into this folder")
     a = ap.parse_args(argv)
     info = machine.describe()
-    Simulation.from_scene("dam_break", dx=a.dx, solver="dfsph").advance(0.01)   # JIT warm-up
+    Simulation.from_scene("dam_break", dx=a.dx, solver=a.solver).advance(0.01)   # JIT warm-up
     totals, calls = collections.defaultdict(float), collections.Counter()
     instrument(totals, calls)
-    sim = Simulation.from_scene("dam_break", dx=a.dx, solver="dfsph")
+    sim = Simulation.from_scene("dam_break", dx=a.dx, solver=a.solver)
     steps = its = 0
     prog = Progress(f"dam break dx = {a.dx:g} m")
     t0 = time.perf_counter()
     while sim.time < a.duration - 1e-9:
         k = sim.advance(min(0.02, a.duration - sim.time))
         d = sim.diagnostics()
-        its += (d["density_iterations_mean"] + d["divergence_iterations_mean"]) * k
+        its += (d.get("density_iterations_mean", 0) + d.get("divergence_iterations_mean", 0)) * k
         steps += k
         prog.update(sim.time / a.duration)
     wall = time.perf_counter() - t0
@@ -107,11 +109,14 @@ def main(argv=None) -> int:
                                 ("ms per step", "ms_per_step", ".3f"), ("share [%]", "share", ".0f")])
     print(head + "\n\n" + table)
     if a.out is not None:
-        md = (f"## Where a DFSPH step goes (`python tools/dfsph_profile.py --dx {a.dx:g} "
-              f"--duration {a.duration:g}`)\n\nMachine: {machine.summary(info)}\n\n{head}, "
-              f"{its / steps:.2f} solver iterations a step. Every numba call "
-              "from Python timed per call (the compiled solve is one call).\n\n" + table)
-        for path in report.write(a.out, "dfsph_profile", md,
+        flag = "" if a.solver == "dfsph" else f"--solver {a.solver} "
+        its_note = (f", {its / steps:.2f} solver iterations a step. Every numba call from "
+                    "Python timed per call (the compiled solve is one call)" if a.solver == "dfsph"
+                    else ". Every numba call from Python timed per call")
+        md = (f"## Where a {a.solver.upper()} step goes (`python tools/dfsph_profile.py {flag}"
+              f"--dx {a.dx:g} --duration {a.duration:g}`)\n\nMachine: {machine.summary(info)}"
+              f"\n\n{head}{its_note}.\n\n" + table)
+        for path in report.write(a.out, f"{a.solver}_profile", md,
                                  {"machine": info, "steps": steps, "sim_s": sim.time,
                                   "wall_s": wall, "particles": sim.n,
                                   "iterations_per_step": its / steps, "rows": rows}):
