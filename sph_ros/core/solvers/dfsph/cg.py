@@ -23,8 +23,8 @@ NEG_RESTART = 0.02         # a divergence solve over its acceptance level restar
                            # (dx 0.025 m) one ran 28 iterations with up to 430 of 3 000 active
                            # particles negative, and the next step's stopped unconverged at
                            # max_iterations; with the restart none failed at dx 0.025-0.04 m.
-                           # Also in the density solve, or once accepted, the validation's P1
-                           # error at H/80 rose from 0.163-0.182 to 0.178-0.236
+                           # In both solves (with or without the acceptance test) the
+                           # validation's P1 error at H/80 rose from 0.163-0.182 to 0.178-0.236
 COARSE_STEP_FRACTION = 1e-8 # a (re)start of CG takes the coarse step unless its energy gain
                            # is under this fraction of r.z: a restart after convergence on the
                            # active set leaves round-off there, and the step costs an iteration;
