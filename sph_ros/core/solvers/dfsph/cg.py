@@ -135,7 +135,7 @@ class ConstraintSolve:
         self.e, self.z, self.Ap, self.q, self.dv, self.dz = w.e, w.z, w.Ap, w.q, w.dv, w.dz
         self.active, self.q_all, self.v_all = w.active, w.q_all, w.v_all
         self.emax = self.held = self.rz = self.res = self.comp = self.setup_res = 0.0
-        self.iterations = self.neg = 0
+        self.iterations = self.neg = self.n_active = 0
         self.best: _Accepted | None = None
         # a coarse level (solvers/coarse.py) deflates every preconditioning; it is built when
         # the solve first iterates, and again when a restart changes the active set
@@ -173,10 +173,10 @@ class ConstraintSolve:
             return cg_setup(self.e, self.beta, self.rho, self.base, self.pressure, self.cnt,
                             self.active_min, self.cdt, self.release_scale, self.active, self.q,
                             self.z)
-        rz, res, held, comp = once()
+        rz, res, held, comp, self.n_active = once()
         if held > RELEASE_FRACTION * self.tolerance:
             self._release(self.q)
-            rz, res, held, comp = once()
+            rz, res, held, comp, self.n_active = once()
         elif (res <= self.tolerance < res + held and self.iterations > 0
               and res + held >= STALL * self.setup_res):
             # held pressure too small to release alone keeps the residual over the tolerance,
@@ -184,9 +184,8 @@ class ConstraintSolve:
             # until max_iterations. It leaves the bookkeeping (its push in this step's
             # velocities is under RELEASE_FRACTION of the tolerance)
             release_held(self.q, self.base, self.pressure)
-            rz, res, held, comp = once()
+            rz, res, held, comp, self.n_active = once()
         self.held = held
-        self.n_active = int(np.count_nonzero(self.active[:self.n]))
         self.setup_res = res + held
         if self.coarse_built:
             self.coarse_pending = True

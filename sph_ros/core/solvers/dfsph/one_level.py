@@ -34,16 +34,6 @@ def _largest(e, n):
     return m
 
 
-@njit(**JIT_EXACT)
-def _count(active, n):
-    """The particles in the active set (ConstraintSolve.n_active)."""
-    k = 0
-    for i in range(n):
-        if active[i]:
-            k += 1
-    return k
-
-
 # The arguments travel in four tuples (numba unpacks them at no cost), one per kind:
 #   pairs  = (n, nbr, count, grad, src, code, vW, vH, all_vel, rigid_start): the pair loops'
 #            lists, the walls' velocity and the bodies' rows (from rigid_start on; n_all without)
@@ -99,15 +89,15 @@ def _setup(iterations, setup_res, emax, pairs, fields, work, const):
     """ConstraintSolve._setup without the coarse level: returns (r.z, residual, compression,
     held residual, emax, active count); the residual is the next restart's setup_res."""
     tolerance, release_fraction, stall = const[6], const[11], const[12]
-    rz, r, h, comp = _cg_setup(pairs, fields, work, const)
+    rz, r, h, comp, k = _cg_setup(pairs, fields, work, const)
     if h > release_fraction * tolerance:
         emax = _release(pairs, fields, work, const)
-        rz, r, h, comp = _cg_setup(pairs, fields, work, const)
+        rz, r, h, comp, k = _cg_setup(pairs, fields, work, const)
     elif (r <= tolerance and tolerance < r + h and iterations > 0
           and r + h >= stall * setup_res):
         release_held(work[3], fields[4], fields[5])
-        rz, r, h, comp = _cg_setup(pairs, fields, work, const)
-    return rz, r + h, comp, h, emax, _count(work[7], pairs[0])
+        rz, r, h, comp, k = _cg_setup(pairs, fields, work, const)
+    return rz, r + h, comp, h, emax, k
 
 
 @njit(**JIT_EXACT)

@@ -246,16 +246,17 @@ def cg_setup(e, beta, rho, P_base, P, count, min_neighbours, cdt, release_scale,
     (e_i + s u_i > 0 with u_i = held_i c dt / (beta_i rho_i^2), the change of e_i that releasing
     its pressure makes, in the diagonal approximation, and s = release_scale: the test measured
     over a longer step than dt, see ConstraintSolve).
-    Returns (r.z, active residual, held residual, compression): the residual of an inactive
-    particle that holds pressure is u_i, the push it should not get."""
+    Returns (r.z, active residual, held residual, compression, active count): the residual of
+    an inactive particle that holds pressure is u_i, the push it should not get."""
     base = P_base.shape[0] > 0
     n = count.shape[0]
-    part = np.zeros((_chunks(n), 4))
+    part = np.zeros((_chunks(n), 5))
     for c in range(part.shape[0]):
         rz = 0.0
         res = 0.0
         held_res = 0.0
         comp = 0.0
+        k = 0
         for i in range(c * CHUNK, min(n, (c + 1) * CHUNK)):
             held = (P_base[i] if base else 0.0) + P[i]
             ei = e[i]
@@ -268,6 +269,7 @@ def cg_setup(e, beta, rho, P_base, P, count, min_neighbours, cdt, release_scale,
             u = held * cdt / (beta[i] * r2) if held > 0.0 else 0.0
             if ei > 0.0 or ei + release_scale * u > 0.0:
                 active[i] = 1
+                k += 1
                 zi = beta[i] * ei / cdt
                 z[i] = zi
                 rz += zi * ei
@@ -280,8 +282,9 @@ def cg_setup(e, beta, rho, P_base, P, count, min_neighbours, cdt, release_scale,
         part[c, 1] = res
         part[c, 2] = held_res
         part[c, 3] = comp
+        part[c, 4] = k
     t = _column_sums(part)
-    return t[0], t[1], t[2], t[3]
+    return t[0], t[1], t[2], t[3], int(t[4])
 
 
 @njit(**JIT)
