@@ -38,7 +38,6 @@ def test_compiled_solve_is_the_python_solve(monkeypatch, scene, dx, steps):
         assert ref.body_state(name) == new.body_state(name)
 
 
-
 def test_an_unconverged_divergence_solve_restarts_once_many_pressures_went_negative(monkeypatch):
     """Around the drop's impact (the Python loop, instrumented): a divergence solve iteration
     that leaves more than NEG_RESTART of the active set negative, over the acceptance level,

@@ -4,8 +4,8 @@
     python tools/region_cost.py                # 5 000 elements, numba's threading layer
     python tools/region_cost.py --n 20000 --rounds 5
 
-A DFSPH step starts a few dozen parallel regions (every pair pass, and two an iteration in the
-solves); this bounds what merging them can save. Three timings per round, in microseconds:
+A DFSPH step starts a few dozen parallel regions (every pair pass, and one or two an iteration
+in the solves); this bounds what merging them can save. Three timings per round, in microseconds:
 a call into a jitted function whose loop is a prange, a call into the same loop serial, and one
 prange region inside a jitted function that starts many of them (no call cost).
 """
